@@ -2,8 +2,8 @@
 Hertz (closed form of Johnson 1985 in this file), Kalker's linear theory (creep coefficients of
 Kalker 1990 Table E.3), Cattaneo-Mindlin (first transient step from rest), Carter's 2-D law (strip
 theory of an elongated contact), saturation mu N, the fixed-point property of steady rolling, the
-equations (Eq. 11-14) re-evaluated with the dense influence matrix, and Kalker's simplified
-non-steady theory for the lag of the creep force behind a sinusoidal creepage."""
+equations (Eq. 11-14) re-evaluated with the dense influence matrix. The lag of non-steady forces
+(sinusoidal creepage, single-wavelength change of h) is tested in test_nonsteady_theory.py."""
 from __future__ import annotations
 
 import numpy as np
@@ -261,51 +261,6 @@ def test_transient_from_rest_converges_to_steady_state():
     again = solve_tangential(grid, pz, mu, xi, eta, 0.0, STEEL, steady=False, previous=st_state)
     assert again.Fx == pytest.approx(steady.Fx, rel=1e-4)
     assert np.max(np.abs(again.px - steady.px)) < 1e-3 * mu * pz.max()
-
-
-def simplified_theory_transfer(k, a):
-    """Kalker's simplified theory (u = L p, Kalker 1990 ch. 3; FASTSIM's model) for a circular
-    contact under xi(X) = xi0 exp(i k X), X the rolled distance: each strip of half-length l has
-    p(x) = -(xi0/L) int_x^l exp(i k (X - (x' - x))) dx', so F(k)/F(0) =
-    int [2l - (1 - exp(-2ikl))/(ik)]/(ik) dy / int 2 l^2 dy."""
-    y = np.linspace(-1, 1, 4001)[1:-1]
-    l = a * np.sqrt(1 - y**2)
-    ik = 1j * k
-    Hs = (2 * l - (1 - np.exp(-2 * ik * l)) / ik) / ik
-    return np.trapezoid(Hs, y) / np.trapezoid(2 * l**2, y)
-
-
-def test_sinusoidal_creepage_force_lags():
-    """Non-steady rolling with xi = xi0 sin(2 pi X / lambda), linear regime: the creep force lags
-    behind the creepage and its amplitude drops, the more the shorter lambda/a (Kalker's non-steady
-    theory). Reference: Kalker's simplified non-steady theory (closed form above). The exact theory
-    lags MORE than the simplified one: its initial (Cattaneo-Mindlin) tangential stiffness is lower,
-    so its memory is longer (measured: lambda/a = 8: 53 deg vs 26 deg; 16: 31 vs 13 deg, 30 x 30)."""
-    a = 5e-3
-    grid, pz = _hertz_pressure(a, a, 20)
-    mu, xi0 = 0.3, 1e-6
-    Fs = solve_tangential(grid, pz, mu, xi0, 0.0, 0.0, STEEL).Fx
-    res = {}
-    for lam_a in (6.0, 12.0):
-        k = 2 * np.pi / (lam_a * a)
-        state, X, F = None, [], []
-        for s in range(int(round((6 * a + lam_a * a) / grid.dx))):
-            Xr = (s + 1) * grid.dx
-            xi = xi0 * np.sin(k * (Xr - 0.5 * grid.dx))  # creepage at the middle of the step
-            r = solve_tangential(grid, pz, mu, xi, 0.0, 0.0, STEEL, steady=False, previous=state)
-            state = r.state
-            X.append(Xr)
-            F.append(r.Fx / Fs)
-        X, F = np.array(X), np.array(F)
-        sel = X > 6 * a
-        (cs, cc), *_ = np.linalg.lstsq(np.c_[np.sin(k * X[sel]), np.cos(k * X[sel])], F[sel], rcond=None)
-        amp, lag = np.hypot(cs, cc), np.arctan2(-cc, cs)
-        H = simplified_theory_transfer(k, a)
-        res[lam_a] = (amp, lag, abs(H), -np.angle(H))
-    for lam_a, (amp, lag, amp_s, lag_s) in res.items():
-        assert 0 < lag_s < lag < np.pi / 2  # both lag, the exact theory more
-        assert amp < amp_s < 1.0
-    assert res[6.0][1] > res[12.0][1] and res[6.0][0] < res[12.0][0]
 
 
 def _dense_shift(grid, px, py, xi, eta, phi, material, steady):
