@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.linalg import expm
 
 from railcorr.contact.creep import creep_coefficients
 from railcorr.contact.grid import Grid
@@ -58,7 +59,8 @@ from railcorr.contact.variational import solve_normal, solve_tangential
 from test_variational import N100, STEEL, hertz_from_axes
 
 A_CIRCLE = 5e-3  # semi-axis a = b of the Hertz circle [m]
-MU, XI0 = 0.3, 1e-6  # xi0 << mu p0 / G: linear regime (slip only in a vanishing trailing strip)
+MU, XI0 = 0.3, 1e-6  # xi0 << mu p0 / G: linear regime (no element slips)
+TOL = 1e-9  # solver tolerance is on max|residual| / max(mu pz): tractions here are ~1e-4 mu p0
 
 
 def _ring_rows(grid: Grid, in_contact: np.ndarray, material, fx: float = 1.0, fy: float = 1.0):
@@ -124,6 +126,18 @@ def area_response(grid: Grid, in_contact: np.ndarray, k: float, sigma_x: complex
     return F1(k), F1(0.0)
 
 
+def step_response(grid: Grid, in_contact: np.ndarray, X: np.ndarray, material=STEEL) -> np.ndarray:
+    """F(X) / F_steady after a creepage step at X = 0 on a traction-free contact: (R1) in time,
+    U dp/dX = D p - xi with p(0) = 0, solved exactly, p(X) = (1 - expm(U^-1 D X)) p_steady."""
+    rows, I, J = _ring_rows(grid, in_contact, material)
+    U = rows(I, J)
+    D = (rows(I + 1, J) - U) / grid.dx
+    n = I.size
+    p_steady = np.linalg.solve(D, np.concatenate([np.ones(n), np.zeros(n)]))
+    M = np.linalg.solve(U, D)
+    return np.array([1.0 - (expm(M * x) @ p_steady)[:n].sum() / p_steady[:n].sum() for x in X])
+
+
 def simplified_theory_transfer(k, a):
     """Kalker's simplified theory (u = L p, Kalker 1990 ch. 3; FASTSIM's model) for a circular
     contact under xi(X) = xi0 exp(i k X), X the rolled distance: each strip of half-length l has
@@ -159,13 +173,13 @@ def rolled_creepage_response(n, lam_a, run_in=6.0, periods=2):
     first harmonic of Fx over the steady Fx at xi0, after rolling ``run_in`` a."""
     grid, h, delta0 = circle_problem(n, 1.05)
     normal = solve_normal(grid, h, STEEL, N=N100)
-    Fs = solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL).Fx
+    Fs = solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL, tol=TOL).Fx
     k = 2 * np.pi / (lam_a * A_CIRCLE)
     state, X, F = None, [], []
     for s in range(int(round((run_in + periods * lam_a) * A_CIRCLE / grid.dx))):
         Xr = (s + 1) * grid.dx
         r = solve_tangential(grid, normal.p, MU, XI0 * np.cos(k * (Xr - 0.5 * grid.dx)), 0.0, 0.0,
-                             STEEL, steady=False, previous=state)
+                             STEEL, steady=False, previous=state, tol=TOL)
         state = r.state
         X.append(Xr)
         F.append(r.Fx / Fs)
@@ -193,7 +207,8 @@ def rolled_h_response(n, lam_a, pattern, eps=0.1, run_in=6.0, periods=2):
         else:
             hs, approach = h, delta0 * (1 + eps * np.cos(k * Xr)) ** 2
         normal = solve_normal(grid, hs, STEEL, approach=approach)
-        r = solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL, steady=False, previous=state)
+        r = solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL, steady=False, previous=state,
+                             tol=TOL)
         state = r.state
         if Xr > run_in * A_CIRCLE:
             m = normal.in_contact
@@ -201,11 +216,11 @@ def rolled_h_response(n, lam_a, pattern, eps=0.1, run_in=6.0, periods=2):
             moments.append((xc, 2 * np.sqrt(np.mean((Xg[m] - xc) ** 2)), 2 * np.sqrt(np.mean(Yg[m] ** 2))))
             X.append(Xr)
             F.append(r.Fx)
-            Fq.append(solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL).Fx)
+            Fq.append(solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL, tol=TOL).Fx)
     X, M = np.array(X), np.array(moments)
     in0 = solve_normal(grid, h, STEEL, approach=delta0).in_contact
     F0 = solve_tangential(grid, solve_normal(grid, h, STEEL, approach=delta0).p, MU, XI0, 0.0, 0.0,
-                          STEEL).Fx
+                          STEEL, tol=TOL).Fx
     if pattern == "corrugation":
         sig = [first_harmonic(X, M[:, c], k) / M[:, c].mean() for c in (1, 2)]
         shift = first_harmonic(X, M[:, 0], k)
@@ -247,6 +262,29 @@ def test_reference_limits():
         assert 87.0 < lag_deg(H) < 90.0
 
 
+def test_transient_from_rest_follows_the_exact_theory():
+    """Constant creepage switched on at X = 0 (the solver's previous=None): the force builds up as
+    the exact theory's step response, within 0.025 of F_steady at X = a, 2a, 4a, 8a (measured on
+    20 x 20: reference 0.443 / 0.720 / 0.931 / 0.996, solver 0.452 / 0.736 / 0.938 / 0.997).
+    The exact theory is NOT steady after rolling 2a (Kalker's simplified theory is): material
+    enters the patch already displaced by the elastic field, so its memory decays only like
+    exp(-0.70 X / a) (slowest mode of the reference)."""
+    grid, h, delta0 = circle_problem(20, 1.05)
+    normal = solve_normal(grid, h, STEEL, N=N100)
+    Xq = np.array([1.0, 2.0, 4.0, 8.0]) * A_CIRCLE
+    ref = step_response(grid, normal.in_contact, Xq)
+    assert ref[1] < 0.8 and ref[3] > 0.99 and np.all(np.diff(ref) > 0)
+    Fs = solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL, tol=TOL).Fx
+    state, X, F = None, [], []
+    for s in range(int(np.ceil(Xq[-1] / grid.dx)) + 1):
+        r = solve_tangential(grid, normal.p, MU, XI0, 0.0, 0.0, STEEL, steady=False, previous=state,
+                             tol=TOL)
+        state = r.state
+        X.append((s + 1) * grid.dx)
+        F.append(r.Fx / Fs)
+    assert np.interp(Xq, X, F) == pytest.approx(ref, abs=0.025)
+
+
 def test_reference_is_converged_in_the_grid():
     """The reference is a continuum result: 20 -> 30 elements change its lag by < 0.6 deg and its
     amplitude by < 1.5 % (measured 20/30/40, lambda/a = 8: creepage 53.5/53.0/52.9 deg,
@@ -272,7 +310,7 @@ def test_reference_is_converged_in_the_grid():
 def test_sinusoidal_creepage_force_lags_as_exact_nonsteady_theory(lam_a):
     """xi = xi0 cos(2 pi X / lambda): the creep force lags the creepage and its amplitude drops as
     the frequency-domain theory says, within 1.5 deg and 4 % on a 20 x 20 grid (measured:
-    lambda/a = 6: 63.3 vs 64.0 deg, 0.546 vs 0.529; 12: 39.9 vs 40.9 deg, 0.807 vs 0.791).
+    lambda/a = 6: 63.3 vs 64.0 deg, 0.546 vs 0.529; 12: 39.9 vs 40.9 deg, 0.804 vs 0.791).
     Kalker's SIMPLIFIED theory (FASTSIM's model) lags much less: it has no elastic memory of the
     displacement with which material enters the patch."""
     H, ref = rolled_creepage_response(20, lam_a)
@@ -301,8 +339,8 @@ def test_rolling_over_corrugation_forces_lag_the_irregularity(lam_a):
     """A sinusoidal rail irregularity h1 = -e cos(k (X + x)) rolls through the patch (paper
     section 3.4: the contact moves, shrinks and stretches): the creep-force harmonic relative to the
     irregularity under the contact centre lags as the theory for the measured area motion predicts,
-    within 2 deg and 3 % on 20 x 20 (measured lambda/a = 8 / 12 / 24: 41.3 / 29.5 / 15.2 deg vs
-    42.2 / 30.6 / 16.6; amplitude -0.9 / +0.6 / +1.1 %). The quasi-steady force (steady solution on
+    within 2 deg and 3 % on 20 x 20 (measured lambda/a = 8 / 12 / 24: 41.3 / 29.5 / 15.6 deg vs
+    42.2 / 30.6 / 16.6; amplitude -1.3 / -0.6 / -2.0 %). The quasi-steady force (steady solution on
     each area) does not lag; the area's affine motion reproduces its amplitude within 5 %.
     At short wavelengths the lag exceeds that of the uniform change (about 34 deg): the patch
     also moves back and forth, which acts like a creepage oscillation."""

@@ -240,9 +240,10 @@ def test_first_transient_step_from_rest_is_cattaneo_mindlin(n):
 def test_transient_from_rest_converges_to_steady_state():
     """Constant creepages: the transient solution approaches the steady one monotonically and is
     within 1 % of it after rolling 8 a; the steady state is a fixed point of the transient step.
-    (Measured, not asserted: 75 % of the steady force after 2 a, 94 % after 4 a. Unlike the
-    simplified theory, which is steady exactly after 2 a, the exact theory remembers the elastic
-    displacement with which the material entered the contact.)"""
+    (Measured: 75 % of the steady force after 2 a, 94 % after 4 a. Unlike the simplified theory,
+    which is steady exactly after 2 a, the exact theory remembers the elastic displacement with
+    which the material entered the contact: test_nonsteady_theory.py checks the build-up against
+    the exact theory's step response.)"""
     a = 5e-3
     grid, pz = _hertz_pressure(a, a, 20)
     mu, xi, eta = 0.3, 4e-4, 2e-4
