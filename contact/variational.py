@@ -367,7 +367,9 @@ def solve_tangential(grid: Grid, p, mu: float, xi: float, eta: float, phi: float
     one step downstream); steady=False: ONE transient step over the distance ``dx_step`` (default
     grid.dx, i.e. dt = dx / V) from ``previous`` (the ``.state`` of the step before, on a grid of
     the same dx, dy, nx, ny; ``None`` = traction-free surface). ``initial``: optional starting
-    tractions (px, py) (warm start, e.g. of a steady sequence). tol: on max |F| / max(mu pz).
+    tractions (px, py) (warm start, e.g. of a steady sequence). tol: on max |F| / max(mu pz); the
+    scale is the traction bound, so for creepages far below saturation (tractions << mu pz, e.g.
+    xi ~ 1e-6 on a wheel-rail patch) tighten it (1e-9 reproduces the linear theory to 5 digits).
     label: text naming the problem in error messages (e.g. "time step 17").
     Raises ContactSolverError if Newton's method does not converge in ``max_iter`` iterations.
     """
