@@ -48,7 +48,6 @@ import numba
 from .profiles import S1002, RailPlacement, WheelsetGeometry, SIDES, side_sign
 
 NO_CONTACT_GAP = 1.0  # [m] gap stored for a slot without a local minimum (finite, never NaN)
-_SLOTS = ("tread", "flange")
 
 
 def _wheel_at(ws: WheelsetGeometry, side: str, Y, dy, roll, iterations=6):
@@ -227,28 +226,28 @@ class KPFTable:
         self.tolerance = float(tolerance)
         self.dy = state.dy
         self._step = float(self.dy[1] - self.dy[0])
-        # slots without a minimum at a grid point take the values of the nearest grid point where they exist,
-        # so that the linear interpolation never mixes in the placeholder (their gap stays NO_CONTACT_GAP)
+        # slots without a minimum at a grid point take the values (gap included) of the nearest grid point
+        # where they exist, so that the linear interpolation never mixes in the placeholder; where the slot
+        # does not exist (nearer grid point without it) the interpolants put NO_CONTACT_GAP back
         ex = state.exists
         n = self.dy.size
         filled = {}
         pos = np.arange(n)
         for name in _PER_CONTACT:
             v = getattr(state, name).copy()
-            if name != "gap":
-                for a in range(2):
-                    for b in range(2):
-                        e = ex[:, a, b]
-                        if e.any() and not e.all():
-                            src = pos[e]
-                            nearest = src[np.clip(np.searchsorted(src, pos), 0, src.size - 1)]
-                            left = src[np.clip(np.searchsorted(src, pos) - 1, 0, src.size - 1)]
-                            nearest = np.where(np.abs(left - pos) < np.abs(nearest - pos), left, nearest)
-                            v[:, a, b] = v[nearest, a, b]
+            for a in range(2):
+                for b in range(2):
+                    e = ex[:, a, b]
+                    if e.any() and not e.all():
+                        src = pos[e]
+                        nearest = src[np.clip(np.searchsorted(src, pos), 0, src.size - 1)]
+                        left = src[np.clip(np.searchsorted(src, pos) - 1, 0, src.size - 1)]
+                        nearest = np.where(np.abs(left - pos) < np.abs(nearest - pos), left, nearest)
+                        v[:, a, b] = v[nearest, a, b]
             filled[name] = v
         self._filled = filled
         self.packed = np.ascontiguousarray(np.stack([filled[name] for name in _PER_CONTACT], axis=-1))
-        self._exists = np.ascontiguousarray(state.exists)
+        self.exists = np.ascontiguousarray(state.exists)
         self._roll = np.ascontiguousarray(state.roll)
         self._zc = np.ascontiguousarray(state.zc)
 
@@ -260,7 +259,7 @@ class KPFTable:
             raise ValueError(f"KPF: lateral displacement dy must lie in [{lo}, {hi}] m (table range), got {dy!r}")
         if out is None:
             out = np.empty(2 + 4 * len(PACKED_FIELDS))
-        kpf_interp_kernel(lo, self._step, self._roll, self._zc, self.packed, self._exists, self.tolerance,
+        kpf_interp_kernel(lo, self._step, self._roll, self._zc, self.packed, self.exists, self.tolerance,
                           float(dy), out)
         return out
 

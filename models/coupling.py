@@ -202,14 +202,15 @@ def _rail_arrays(settings: ContactSettings, track):
 
 
 def _kpf_table(wsg: WheelsetGeometry, rails, dy_max=0.012, step=1e-4) -> np.ndarray:
+    """KPF table for the kernel: existence, then the PACKED_FIELDS of ``KPFTable.packed`` without
+    ``active`` (slots filled from the nearest grid point where they exist, so the kernel's linear
+    interpolation never blends in the no-contact placeholder), roll, zc and the first dy."""
     table = build_kpf(wsg, rails, dy_max=dy_max, step=step)
     st = table.state
     n = st.dy.size
     tab = np.zeros((n, 2, 2, 13))
-    tab[..., 0] = st.exists.astype(float)
-    for c, name in enumerate(("gap", "y_wheel", "y_rail", "y_track", "z_track", "contact_angle",
-                              "rolling_radius", "A", "B"), start=1):
-        tab[..., c] = getattr(st, name)
+    tab[..., 0] = table.exists.astype(float)
+    tab[..., 1:10] = table.packed
     tab[..., 10] = st.roll[:, None, None]
     tab[..., 11] = st.zc[:, None, None]
     tab[..., 12] = st.dy[0]

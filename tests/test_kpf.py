@@ -188,3 +188,30 @@ def test_packed_fast_path_equals_interpolation(table):
             assert np.allclose(blocks[..., f], ref, atol=1e-15), name
     with pytest.raises(ValueError, match="dy"):
         table.interpolate_packed(0.02)
+
+
+def test_interpolation_where_a_contact_appears(table, ws, rails):
+    """Between a grid point without a slot's contact and one with it, the interpolated gap of an
+    existing slot is the real gap (the direct solution within 0.1 mm), never a blend with the
+    no-contact placeholder (1 m); the fast path and the kernel table agree."""
+    from railcorr.contact.kpf import PACKED_FIELDS
+    from railcorr.models.coupling import _kpf_table
+
+    ex = table.state.exists
+    change = [(i, a, b) for i in range(ex.shape[0] - 1) for a in range(2) for b in range(2)
+              if ex[i, a, b] != ex[i + 1, a, b]]
+    assert change, "the table must contain flange contact appearing"
+    kt, _ = _kpf_table(ws, rails, dy_max=0.012, step=5e-4)
+    for i, a, b in change:
+        t = 0.45 if ex[i, a, b] else 0.55  # on the side of the grid point where the slot exists
+        d = table.dy[i] + t * (table.dy[i + 1] - table.dy[i])
+        st = table(d)
+        assert st.exists[a, b]
+        direct = solve_kpf(ws, rails, np.array([d]))
+        if direct.exists[0, a, b]:
+            assert abs(float(st.gap[a, b]) - float(direct.gap[0, a, b])) < 1e-4
+        assert abs(float(st.gap[a, b])) < 0.01
+        row = table.interpolate_packed(d)[2:].reshape(2, 2, len(PACKED_FIELDS))
+        assert row[a, b, 0] == pytest.approx(float(st.gap[a, b]), abs=1e-15)
+        lin = kt[i, a, b, 1] * (1 - t) + kt[i + 1, a, b, 1] * t  # the coupling kernel's interpolation
+        assert lin == pytest.approx(float(st.gap[a, b]), abs=1e-15)
