@@ -8,7 +8,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from railcorr.results import (
+from railcorr.results import (run_attrs, 
     REQUIRED_CONTACT_VARIABLES,
     ContactSlot,
     RunSchemaError,
@@ -48,6 +48,7 @@ def test_roundtrip_values_labels_and_attributes(tmp_path):
     assert ds.attrs["parameters"].startswith("[meta]")
     assert ds.attrs["seed"] == 7 and ds.attrs["complete"] == 1
     assert "numpy" in ds.attrs["versions"]
+    assert run_attrs(path) == ds.attrs  # attributes alone, without reading the variables
     # optional contact variables not given are zero, never NaN
     assert np.all(ds["spin_creep_moment"].values == 0.0)
 

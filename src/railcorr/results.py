@@ -434,6 +434,18 @@ def _read_dataset(path: Path):
     return xr.Dataset(data_vars, coords=coords, attrs=gattrs)
 
 
+def run_attrs(path: str | Path) -> dict:
+    """The global attributes of a stored run (parameters TOML, model, length, ...) without reading
+    its variables."""
+    import h5py
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"run_attrs: no stored run at {path}")
+    with h5py.File(path, "r") as f:
+        return {k: _attr_value(v) for k, v in f.attrs.items() if k not in _HIDDEN_ATTRS}
+
+
 def open_run(path: str | Path, validate: bool = True):
     """Read a stored run into memory as an ``xarray.Dataset`` (file closed afterwards).
 

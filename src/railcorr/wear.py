@@ -376,7 +376,7 @@ def _nodal_grid(surface, element_field):
 
 
 def postprocess(run_path, contact: str = "variational", wheel="leading_low", surfaces=None,
-                options: WearOptions | None = None, geometry="local", **overrides):
+                options: WearOptions | None = None, geometry="local", dataset=None, **overrides):
     """Rail wear of one stored passage (module docstring) as an ``xarray.Dataset``.
 
     Parameters: ``run_path`` (a stored run, ``railcorr.results``), ``contact`` ("variational" |
@@ -385,7 +385,8 @@ def postprocess(run_path, contact: str = "variational", wheel="leading_low", sur
     of its fields, e.g. ``magnification=1``), ``geometry`` (variational method only: "local" — the
     second-order profile expansion plus the exact irregularity, module docstring — or "detection" /
     a :class:`DetectionGeometry`: re-detection on the stored wheel pose; "detection" builds the
-    geometry from the run's parameter TOML).
+    geometry from the run's parameter TOML), ``dataset`` (the run already read with
+    ``results.open_run(run_path)``, so that a caller who needs it too reads the file once).
 
     Returns dims ``x``, ``y`` (the rail mesh's corner-line nodes) with ``wear_depth`` [m] (one
     passage, raw), ``wear_depth_processed`` [m] (options applied, magnified), ``wear_line`` [m^2]
@@ -405,7 +406,7 @@ def postprocess(run_path, contact: str = "variational", wheel="leading_low", sur
         raise WearPostprocessError(f"contact must be 'variational' or 'fastsim', got {contact!r}")
     opts = replace(options or WearOptions(), **overrides) if overrides else (options or WearOptions())
     run_path = Path(run_path)
-    ds = open_run(run_path)
+    ds = open_run(run_path) if dataset is None else dataset
     slots, side = select_contacts(ds, wheel)
     surface = _load_surface(run_path, ds, side, surfaces)
     mat = Material(opts.youngs_modulus, opts.poisson_ratio)

@@ -30,7 +30,7 @@ def postprocess(
     """Rail wear of one passage on the rail surface mesh, with the mass balance."""
     from dataclasses import replace
 
-    from railcorr.results import open_run
+    from railcorr.results import open_run, run_attrs
     from railcorr.wear import WearOptions, WearPostprocessError
     from railcorr.wear import postprocess as pp
 
@@ -40,8 +40,7 @@ def postprocess(
 
             opts = WearOptions.from_params(load(params))
         else:
-            ds = open_run(run)
-            text = str(ds.attrs.get("parameters", ""))
+            text = str(run_attrs(run).get("parameters", ""))
             opts = WearOptions()
             if "[wear]" in text:
                 from railcorr.params import loads
@@ -51,14 +50,14 @@ def postprocess(
             opts = replace(opts, magnification=magnification)
         if lowpass is not None:
             opts = replace(opts, lowpass_frequency=None if lowpass == 0 else lowpass)
-        side = None
-        surfaces = None
+        ds = surfaces = None
         if surface is not None:
             from railcorr.wear import select_contacts
 
-            _, side = select_contacts(open_run(run), wheel)
+            ds = open_run(run)  # read once: for the rail side here and for the post-process
+            _, side = select_contacts(ds, wheel)
             surfaces = {side: surface}
-        w = pp(run, contact=contact, wheel=wheel, surfaces=surfaces, options=opts, geometry=geometry)
+        w = pp(run, contact=contact, wheel=wheel, surfaces=surfaces, options=opts, geometry=geometry, dataset=ds)
     except (WearPostprocessError, ValueError) as exc:
         hint = " (pass the rail surface with --surface FILE.npz)" if "names no rail surface" in str(exc) else ""
         typer.echo(f"wear postprocess failed: {exc}{hint}", err=True)

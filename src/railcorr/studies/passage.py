@@ -185,18 +185,18 @@ def wear_of_passage(run_path: Path, contact: str, wheel: str, p, monitor_wavelen
 
     opts = WearOptions.from_params(p, **option_overrides)
     surfaces = None if surface is None else {side_of(wheel): surface}
-    from railcorr.results import open_run
+    from railcorr.results import run_attrs
 
-    ds = open_run(run_path)
-    if "prescribed" in str(ds.attrs.get("model", "")) and "normal" not in option_overrides:
+    attrs = run_attrs(run_path)
+    if "prescribed" in str(attrs.get("model", "")) and "normal" not in option_overrides:
         from dataclasses import replace
 
         opts = replace(opts, normal=PRESCRIBED_NORMAL)
-    elif "length" in ds.attrs and opts.x_min is None:
+    elif "length" in attrs and opts.x_min is None:
         # a dynamics run: exclude its run-in (DYNAMICS_TRANSIENT)
         from dataclasses import replace
 
-        x_min, _ = dynamics_wear_window(p, float(ds.attrs["length"]), wheel)
+        x_min, _ = dynamics_wear_window(p, float(attrs["length"]), wheel)
         opts = replace(opts, x_min=x_min)
     w = postprocess(run_path, contact=contact, wheel=wheel, options=opts, surfaces=surfaces)
     return PassageWear(contact, w, cycle_outputs(w, opts.magnification, monitor_wavelength))
