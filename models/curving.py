@@ -713,6 +713,10 @@ def steady_state(hist, setup: CurvingSetup, window: float = 20.0):
 # public entry point
 
 
+# parameter sections that neither CurvingSetup.from_params nor the builders it calls read
+_NOT_READ_BY_CURVING = ("meta", "roughness", "wear")
+
+
 def default_cache_dir() -> Path:
     return Path(os.environ.get("RAILCORR_CACHE", Path.home() / ".cache" / "railcorr")) / "curving"
 
@@ -722,10 +726,15 @@ def run_curving(params, cache: bool | str | Path = True, **numerics) -> CurvingR
     load table of the leading bogie (``.table``) and the steady curving state (``.steady``).
 
     ``cache``: True (default cache dir ``$RAILCORR_CACHE/curving`` or ``~/.cache/railcorr/curving``), a
-    directory, or False. The cache key is the parameter fingerprint plus the model numerics."""
+    directory, or False. The cache key is the fingerprint of the parameter sections the curving reads
+    (all but ``roughness`` and ``wear``, which only the high-frequency dynamics and the wear use, so
+    that studies varying them reuse one curving run) plus the model numerics; a cached result keeps
+    the parameter TOML of the run that computed it."""
     setup = CurvingSetup.from_params(params, **numerics)
     fp = params.fingerprint()
-    key = hashlib.sha256((fp + repr(sorted(numerics.items())) + _TABLE_VERSION).encode()).hexdigest()[:24]
+    read = "".join(params.fingerprint(name) for name in type(params).model_fields
+                   if name not in _NOT_READ_BY_CURVING)
+    key = hashlib.sha256((read + repr(sorted(numerics.items())) + _TABLE_VERSION).encode()).hexdigest()[:24]
     path = None
     if cache:
         d = default_cache_dir() if cache is True else Path(cache)

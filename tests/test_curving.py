@@ -230,3 +230,26 @@ def test_cli_curving_run_writes_result(short_run, params_short, tmp_path, monkey
     bad.write_text("[curve]\nradius = -5.0\n")
     r = CliRunner().invoke(app, ["curving", "run", "stockholm-c20", "-o", str(bad), "--out", str(out)])
     assert r.exit_code == 2
+
+
+def test_curving_cache_key_covers_every_section_the_model_reads():
+    """The cache key skips roughness and wear: changing all their values must leave the curving
+    model's setup (everything the simulation uses) byte-identical, while a value it does read
+    (tread friction) changes it."""
+    import pickle
+
+    from railcorr.models.curving import CurvingSetup
+    from railcorr.params import load
+
+    p = load("stockholm-c20")
+    other = p.with_overrides({
+        "roughness.kind": "sinusoid", "roughness.rail": "high", "roughness.seed": 99,
+        "roughness.wavelength_min": 0.02, "roughness.wavelength_max": 0.3, "roughness.sines_per_band": 7,
+        "roughness.sinusoid_wavelength": 0.07, "roughness.sinusoid_amplitude": 3e-6,
+        "wear.archard_coefficient": 2 * p.wear.archard_coefficient, "wear.hardness": 2 * p.wear.hardness,
+        "wear.lowpass_frequency": 150.0, "wear.magnification": 7.0,
+        "wear.subtract_mean": not p.wear.subtract_mean, "wear.lateral_smoothing": not p.wear.lateral_smoothing})
+    base = pickle.dumps(CurvingSetup.from_params(p))
+    assert pickle.dumps(CurvingSetup.from_params(other)) == base
+    mu = p.with_overrides({"operation.friction_tread": 0.5})
+    assert pickle.dumps(CurvingSetup.from_params(mu)) != base
