@@ -252,8 +252,6 @@ def _lateral_scan(ys, oy, oz, croll, sroll, cx, cy, cz, ax, ay, az, s, r0, roff,
         zr, d1, d2 = profile_eval_mm(y / MM, rbrk, rkind, rcoef, rcirc)
         py0 = oy + y * croll
         pz0 = oz + y * sroll
-        ok = False
-        t = 0.0
         t, yw, ok = wheel_entry_height(cx, py0, pz0, ey, ez, cx, cy, cz, ax, ay, az, s, r0, roff,
                                        wbrk, wkind, wcoef, wcirc, np.nan)
         if not ok or zr * MM - t < -2e-3:
@@ -339,7 +337,7 @@ def _windows_from_scan(hs, xs, ys, cosv, margin, rho, x_ref, element, band_half,
                     if mw > mq:
                         mq = mw
         peak[j] = hp
-        msub[j] = max(1, min(mq, 8))
+        msub[j] = max(1, min(mq, _MAX_SUBDIVISION))
         cand[j] = hp > -margin
     # groups -> provisional windows (ylo, yhi, m, xlo, xhi)
     wins = np.zeros((n, 5))
@@ -427,8 +425,7 @@ def contact_windows(wheel_profile: PiecewiseProfile, wheel: WheelPose, rail: Rai
         raise ValueError(f"contact_windows: element must lie in (0, 0.005] m, got {element!r}")
     if not (0.0 <= margin <= 0.005):
         raise ValueError(f"contact_windows: margin must lie in [0, 0.005] m, got {margin!r}")
-    dyr, dzr, drr = (float(v) for v in rail_displacement)
-    rl = rail.displaced(dyr, dzr, drr)
+    rl = rail.displaced(*(float(v) for v in rail_displacement))
     if x_ref is None:
         x_ref = float(wheel.centre[0])
     ys, cosv = scan_columns(rl.profile, element)
@@ -593,10 +590,7 @@ def detect(wheel_profile: PiecewiseProfile, wheel: WheelPose, rail: RailPlacemen
         raise ValueError(f"detect: wheel side {wheel.side!r} and rail side {rail.side!r} differ")
     if not (0.0 < curvature_step <= 0.005):
         raise ValueError(f"detect: curvature_step must lie in (0, 0.005] m, got {curvature_step!r}")
-    dyr, dzr, drr = (float(v) for v in rail_displacement)
-    if not all(np.isfinite(v) for v in (dyr, dzr, drr)):
-        raise ValueError("detect: rail_displacement must be finite")
-    rl = rail.displaced(dyr, dzr, drr)
+    rl = rail.displaced(*(float(v) for v in rail_displacement))
     if x_ref is None:
         x_ref = float(wheel.centre[0])
     irr = _Irregularity(irregularity, grid, x_ref, curvature_step)

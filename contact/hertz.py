@@ -248,8 +248,8 @@ def hertz_fast_kernel(A, B, N, e_star, table_step, table):
     ``table_step, table`` = ``FAST_TABLE_STEP, FAST_TABLE`` of this module. Raises ValueError for
     non-positive input or a curvature ratio above ``FAST_MAX_CURVATURE_RATIO``.
     """
-    if not (A > 0.0 and B > 0.0 and N > 0.0 and e_star > 0.0):
-        raise ValueError("hertz_fast: A, B, N and E* must be > 0")
+    if not (0.0 < A < np.inf and 0.0 < B < np.inf and 0.0 < N < np.inf and 0.0 < e_star < np.inf):
+        raise ValueError("hertz_fast: A, B, N and E* must be finite and > 0")
     k, w = _fast_table_position(A, B, table_step, table)
     if k < 0:
         raise ValueError("hertz_fast: curvature ratio max(A,B)/min(A,B) above the table range 1e4")
@@ -278,10 +278,10 @@ def hertz_fast(A: float, B: float, N: float, material: Material):
 @numba.njit(cache=True)
 def hertz_force_fast_kernel(A, B, approach, e_star, table_step, table):
     """numba: normal spring force ``N = C approach^1.5`` [N]; ``approach <= 0`` gives 0 (separation)."""
-    if not (A > 0.0 and B > 0.0 and e_star > 0.0):
-        raise ValueError("hertz_force_fast: A, B and E* must be > 0")
-    if approach != approach:
-        raise ValueError("hertz_force_fast: approach is NaN (expected a finite penetration in m)")
+    if not (0.0 < A < np.inf and 0.0 < B < np.inf and 0.0 < e_star < np.inf):
+        raise ValueError("hertz_force_fast: A, B and E* must be finite and > 0")
+    if not (-np.inf < approach < np.inf):
+        raise ValueError("hertz_force_fast: approach is NaN or inf (expected a finite penetration in m)")
     if approach <= 0.0:
         return 0.0
     k, w = _fast_table_position(A, B, table_step, table)

@@ -27,6 +27,7 @@ tangent points of consecutive arcs so that the profile is C1 to rounding error.
 from __future__ import annotations
 
 import csv
+import functools
 from dataclasses import dataclass
 from importlib import resources
 
@@ -209,9 +210,11 @@ class PiecewiseProfile:
         return np.array([self.sections[i].name for i in k])
 
 
-def _data_rows(filename: str) -> list[dict]:
+@functools.lru_cache(maxsize=None)
+def _data_rows(filename: str) -> tuple[dict, ...]:
+    """Rows of a package data CSV, read and parsed once per process (profiles are built often)."""
     with resources.files(__package__).joinpath("data", filename).open("r", newline="") as f:
-        return list(csv.DictReader(f))
+        return tuple(csv.DictReader(f))
 
 
 def _float(s: str) -> float:
@@ -428,6 +431,8 @@ class RailPlacement:
     def displaced(self, dy: float = 0.0, dz: float = 0.0, droll: float = 0.0) -> "RailPlacement":
         """The rail moved rigidly by (dy, dz) [m, track frame] and rolled by ``droll`` [rad] about +x through
         its rail-head origin (the rail's elastic cross-section displacement at one x)."""
+        if not all(np.isfinite(v) for v in (dy, dz, droll)):
+            raise ValueError(f"rail_displacement (dy, dz, droll) must be finite, got {(dy, dz, droll)!r}")
         return RailPlacement(self.side, self.origin_y + dy, self.origin_z + dz, self.roll + droll, self.profile)
 
     def to_track(self, y_r, z_r):

@@ -49,7 +49,7 @@ the tolerance; bad input raises ``ValueError`` naming the parameter and its allo
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -493,9 +493,9 @@ def solve_tangential(grid: Grid, p, mu: float, xi: float, eta: float, phi: float
             # element; on stick elements its inverse factor (I - Sh)^-1 is the sum over the
             # stick elements upstream (towards the leading edge), leaving J P close to c A
             stick_grid = m & ~slip
+            full = np.zeros((2,) + grid.shape)  # cells outside the contact are never written: stay 0
 
-            def prec(y, stick_grid=stick_grid):
-                full = np.zeros((2,) + grid.shape)
+            def prec(y, stick_grid=stick_grid, full=full):
                 full[:, ii, jj] = y.reshape(2, nc)
                 _upwind_sum(full[0], stick_grid)
                 _upwind_sum(full[1], stick_grid)

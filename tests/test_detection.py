@@ -278,6 +278,14 @@ def test_bad_input_is_rejected(s1002_track):
         detect(ws.profile, pose, rails["high"], default_grid(rails["high"]), irregularity=np.zeros((3, 3)))
     with pytest.raises(ValueError, match="axle"):
         WheelPose("high", np.zeros(3), np.zeros(3))
+    from railcorr.contact.detection import contact_windows, detect_fast
+
+    bad = (float("nan"), 0.0, 0.0)  # a diverged rail state is an error, not a loss of contact
+    for call in (lambda: detect(ws.profile, pose, rails["high"], default_grid(rails["high"]), rail_displacement=bad),
+                 lambda: contact_windows(ws.profile, pose, rails["high"], rail_displacement=bad),
+                 lambda: detect_fast(ws.profile, pose, rails["high"], rail_displacement=bad)):
+        with pytest.raises(ValueError, match="rail_displacement"):
+            call()
 
 
 def test_fast_path_equals_detect_auto(s1002_track):

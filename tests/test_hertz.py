@@ -149,6 +149,10 @@ def test_fast_path_accuracy():
     assert hertz_force_fast(1.0, 2.0, -1e-6, STEEL) == 0.0
     with pytest.raises(ValueError, match="approach is NaN"):
         hertz_force_fast(1.0, 2.0, float("nan"), STEEL)
+    with pytest.raises(ValueError, match="approach is NaN or inf"):
+        hertz_force_fast(1.0, 2.0, float("inf"), STEEL)
+    with pytest.raises(ValueError, match="finite and > 0"):
+        hertz_fast(1.0, 2.0, float("inf"), STEEL)
     with pytest.raises(ValueError, match="table range"):
         hertz_force_fast(1.0, 2 * FAST_MAX_CURVATURE_RATIO, 1e-5, STEEL)
 
