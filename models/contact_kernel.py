@@ -54,7 +54,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from railcorr.contact.creep import creep_coefficients_kernel  # noqa: F401  (compiled into fastsim)
 from railcorr.contact.detection import label_patches, patch_geometry, patch_sums, wheel_entry_height
 from railcorr.contact.fastsim import fastsim_ellipse_kernel
 from railcorr.contact.hertz import hertz_fast_kernel, hertz_force_fast_kernel
@@ -190,11 +189,6 @@ def _series_hertz(C, delta, g):
         if abs(dN) < 1e-10 * (1.0 + N):
             break
     return N
-
-
-@numba.njit(cache=True)
-def _interp_row(tab, k, w, col):
-    return tab[k, col] + w * (tab[k + 1, col] - tab[k, col])
 
 
 FULL_SCAN_EVERY = 25   # calls between full lateral scans of the rail band (partial scans around the last window)

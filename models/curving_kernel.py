@@ -388,7 +388,6 @@ def curving_forces(qrel, qt, ref, mass, gravity,
                 ab = a / b
                 if ab < 0.1 or ab > 10.0:
                     flag[0] = 3.0
-                    ab = min(max(ab, 0.1), 10.0)
                 if use_fastsim:
                     res = fastsim_ellipse_kernel(a, b, N, mu, xi, eta, spin, Gm, nu, nx, ny, True, knots, spline)
                     Fx, Fy, Mz = res[5], res[6], res[7]
