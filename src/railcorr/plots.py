@@ -26,10 +26,16 @@ def new_figure(nrows: int = 1, ncols: int = 1, **kw):
 
 
 def save_figure(fig, path):
-    """Save ``fig`` to ``path`` (150 dpi, parent folders created) unless ``path`` is None; return ``fig``."""
+    """Save ``fig`` to ``path`` (150 dpi, parent folders created) unless ``path`` is None; return ``fig``.
+
+    A saved figure is released from pyplot (it stays usable as an object), so that studies writing
+    hundreds of figures do not accumulate them; with ``path=None`` it stays open for display."""
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=150, bbox_inches="tight")
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     return fig
 
 

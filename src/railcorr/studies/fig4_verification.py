@@ -109,9 +109,6 @@ def run(ctx) -> None:
     fig4_stresses(last, path=ctx.path("fig4_stresses.png"),
                   title=f"Fig. 4: Hertz/FASTSIM vs variational, 1 mm mesh (dN {100 * paper[4]:+.1f} %, "
                         f"dFx {100 * paper[7]:+.1f} %)")
-    from railcorr.studies.figures import close_all
-
-    close_all()
 
 
 STUDIES = {"fig4_verification": run}

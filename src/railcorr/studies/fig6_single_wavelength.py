@@ -32,7 +32,7 @@ def fold(x, w, wavelength, bins: int = 40):
 
 def run(ctx) -> None:
     from railcorr.spectra import single_wavelength_phase
-    from railcorr.studies.figures import close_all, normalised_wear, phase_vs_wavelength
+    from railcorr.studies.figures import normalised_wear, phase_vs_wavelength
 
     kind = ps.resolve_simulator(ctx.simulator)
     label = ps.simulator_label(kind)
@@ -58,8 +58,7 @@ def run(ctx) -> None:
             for det in detections:
                 tag = f"mu{mu:g}_lam{100 * lam:g}cm" + ("" if det == "online" else "_kpf")
                 run_path = ps.simulate_passage(kind, p, WHEEL, surface, ctx.path(f"runs/{tag}.nc"),
-                                               ps.run_length(kind, length), state, detection=det,
-                                               start_lateral=ps.dynamics_start(kind, ctx.contact_state, p))
+                                               ps.run_length(kind, length), state, detection=det)
                 models = ("variational", "fastsim") if det == "online" else ("fastsim",)
                 for contact in models:
                     pw = ps.wear_of_passage(run_path, contact, WHEEL, p, surface=surface, lowpass_frequency=350.0)
@@ -83,10 +82,8 @@ def run(ctx) -> None:
             normalised_wear(cs, path=ctx.path(f"fig6_{contact}_mu{mu:g}.png"),
                             title=f"Fig. 6 ({'a' if contact == 'variational' else 'b'}): normalised dynamic wear, "
                                   f"{contact}, mu {mu:g}\n{label}")
-        close_all()
     ctx.path("fig6_phases.csv").write_text("\n".join(rows) + "\n")
     phase_vs_wavelength(phases, path=ctx.path("fig6_phases.png"), title=f"wear phase delay per wavelength\n{label}")
-    close_all()
     if kind == "prescribed":
         ctx.say("expected with the rigid prescribed motion (analytic case of tests/test_wear.py): wear on the peaks "
                 "(geometric shift of the contact point), phase delay small and slightly negative, -k dX with the "

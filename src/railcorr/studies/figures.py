@@ -71,11 +71,3 @@ def level_spectrum(lam, level, path=None, title=None, reference=None):
     ax.legend()
     ax.set_title(title or "roughness level spectrum")
     return save_figure(fig, path)
-
-
-def close_all() -> None:
-    """Close every pyplot figure (the studies save many; ``railcorr.plots`` leaves them open)."""
-    import sys
-
-    if "matplotlib.pyplot" in sys.modules:
-        sys.modules["matplotlib.pyplot"].close("all")

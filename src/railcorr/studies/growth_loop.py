@@ -30,7 +30,7 @@ class GrowthLoopError(ValueError):
 def growth_simulator(kind: str, p, wheel: str, length: float, state=None, detection: str = "online",
                      progress=None, n_cycles: int | None = None, start_lateral=None):
     """``SimulationRequest -> run path`` callable of the chosen simulator (``railcorr.growth``);
-    ``start_lateral``: the dynamics' initial wheelset offsets (``passage.dynamics_start``)."""
+    ``start_lateral``: the dynamics' initial wheelset offsets (None: the curving pre-process's)."""
     from railcorr.contact.rail_surface import RailSurface
 
     if kind == "prescribed":
@@ -150,7 +150,7 @@ def write_outputs(result, out, label: str = "", progress=None) -> list[Path]:
 
     from railcorr import growth, plots
     from railcorr.roughness import limit_band_levels
-    from railcorr.studies.figures import close_all, level_spectrum
+    from railcorr.studies.figures import level_spectrum
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -194,14 +194,12 @@ def write_outputs(result, out, label: str = "", progress=None) -> list[Path]:
             plots.spectrogram(sg, path=out / f"{tag}_spectrogram.png",
                               title=f"present / initial irregularity after cycle {k + 1}\n{label}")
             files += [out / f"{tag}_spectrogram.nc", out / f"{tag}_spectrogram.png"]
-        close_all()
     if "monitor_phase" in hist:
         (out / "phase_per_cycle.csv").write_text("passages_before,phase_delay_rad,magnitude\n" + "\n".join(
             f"{int(n)},{-ph:.5f},{m:.5e}" for n, ph, m in zip(hist["passages"].values, hist["monitor_phase"].values,
                                                             hist["monitor_magnitude"].values)) + "\n")
         files.append(out / "phase_per_cycle.csv")
     files += plots.growth_report(result, out)
-    close_all()
     if progress is not None:
         progress(f"wrote {len(files)} output files to {out}")
     return files

@@ -27,8 +27,7 @@ def one_case(mu: float, out: str, kind: str, length: float, contact_state: str, 
     (d / "parameters.toml").write_text(p.to_toml())
     state = steady_contact(p, WHEEL, source=contact_state) if kind == "prescribed" else None
     surface = ps.rail_surface(p, length, kind)
-    run = ps.simulate_passage(kind, p, WHEEL, surface, d / "run.nc", ps.run_length(kind, length), state,
-                              start_lateral=ps.dynamics_start(kind, contact_state, p))
+    run = ps.simulate_passage(kind, p, WHEEL, surface, d / "run.nc", ps.run_length(kind, length), state)
     pw = ps.wear_of_passage(run, "variational", WHEEL, p, surface=surface)
     pw.wear.to_netcdf(d / "wear_variational.nc", engine="h5netcdf")
     tf = pw.transfer()
@@ -73,9 +72,6 @@ def run(ctx) -> None:
     ps.transfer_csv(ctx.path("sweep_friction.csv"), tfs)
     plots.transfer_function(list(tfs.values()), labels=list(tfs), path=ctx.path("sweep_friction.png"),
                             title=f"friction sweep, transfer function Eq. 21\n{label}")
-    from railcorr.studies.figures import close_all
-
-    close_all()
     lam = 0.052
     vals = [ps.band_value(tfs[k], lam, "phase_delay") for k in tfs]
     ctx.say(f"phase delay at 5.2 cm vs friction: " + ", ".join(f"{k}: {v:+.3f}" for k, v in zip(tfs, vals))

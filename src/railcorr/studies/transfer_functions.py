@@ -33,8 +33,7 @@ def _case(ctx, kind, label, mu, wheel, contacts, detection="online"):
                 f"{state.longitudinal_creepage:+.4f}, eta {state.lateral_creepage:+.4f}, phi {state.spin_creepage:+.4f} 1/m")
     surface = ps.rail_surface(p, length, kind)
     run_path = ps.simulate_passage(kind, p, wheel, surface, ctx.path(f"runs/{label}.nc"),
-                                   ps.run_length(kind, length), state, detection=detection,
-                                   start_lateral=ps.dynamics_start(kind, ctx.contact_state, p))
+                                   ps.run_length(kind, length), state, detection=detection)
     out = {}
     for c in contacts:
         pw = ps.wear_of_passage(run_path, c, wheel, p, surface=surface)
@@ -54,9 +53,6 @@ def _report(ctx, tfs, name, title, label):
     ds.to_netcdf(ctx.path(f"{name}.nc"), engine="h5netcdf")
     plots.transfer_function(list(tfs.values()), labels=list(tfs), path=ctx.path(f"{name}.png"),
                             title=f"{title}\n{label}")
-    from railcorr.studies.figures import close_all
-
-    close_all()
     for k, tf in tfs.items():
         for line in ps.describe_transfer(tf, k):
             ctx.say(line)
