@@ -26,9 +26,9 @@ def run(
     wheel: str = typer.Option("leading_low", "--wheel", help="leading_low | trailing_high."),
     length: float = typer.Option(1.0, "--length", help="Rail section the wheel runs [m]."),
     contact_state: str = typer.Option("curving", "--contact-state",
-                                      help="curving (prescribed model: steady curving contact state; dynamics: "
-                                           "start from the steady curving position) | nominal (static load, "
-                                           "lateral creepage -0.02; dynamics: centred start)."),
+                                      help="Prescribed model's contact state: curving (steady curving pre-process) | "
+                                           "nominal (static load, lateral creepage -0.02). The dynamics always "
+                                           "start from the steady curving position of the curving pre-process."),
     monitor_wavelength: Optional[float] = typer.Option(None, "--monitor-wavelength",
                                                        help="Wavelength [m] of the phase per cycle (Fig. 13b); "
                                                             "default: the sinusoid's for roughness.kind = sinusoid."),
@@ -66,9 +66,8 @@ def run(
         if state is not None:
             typer.echo(f"contact state: {state.source}: N {state.normal_force / 1e3:.1f} kN, xi "
                        f"{state.longitudinal_creepage:+.4f}, eta {state.lateral_creepage:+.4f}")
-        start = ps.dynamics_start(kind, contact_state, p)
         res = gl.run_loop(p, passages, checkpoint_dir, kind, wheel, contact, length, state, detection,
-                          monitor_wavelength, progress=typer.echo, start_lateral=start)
+                          monitor_wavelength, progress=typer.echo)
         if not no_figures:
             gl.write_outputs(res, out or Path(checkpoint_dir) / "outputs", label, progress=typer.echo)
     except (GrowthError, gl.GrowthLoopError, ContactStateError, ps.SimulatorUnavailable, ValueError) as exc:

@@ -287,7 +287,8 @@ def build_model(params, irregularity=None, contact: str = "online", length: floa
 
     return dict(mbs=mbs, coupling=cpl, bogie=bh, wheelset=ws, track=track, params=p, speed=V, length=length,
                 end_time=T, s_flex0=s_flex0, x_bogie0=x_bogie0, loads=loads, seed=seed, curve=curve,
-                contact=contact, segments=seg, s_end=s_end, curving_used=cres is not None)
+                contact=contact, segments=seg, s_end=s_end, curving_used=cres is not None,
+                start_lateral=[0.0, 0.0] if start_lateral is None else [float(v) for v in np.ravel(start_lateral)])
 
 
 def simulate(params, irregularity=None, contact: str = "online", out=None, length: float | None = None,
@@ -359,7 +360,7 @@ def simulate(params, irregularity=None, contact: str = "online", out=None, lengt
              "curve": int(bool(curve)), "track_s0": s_flex0, "bogie_start_x": x_bogie0, "length": length,
              "static_wheel_loads": json_list(loads), "record_every": int(record_every),
              "alignment_segments": json.dumps(np.asarray(m["segments"]).tolist()), "alignment_end": float(m["s_end"]),
-             "curving_preprocess": int(bool(m["curving_used"])),
+             "curving_preprocess": int(bool(m["curving_used"])), "start_lateral": json_list(m["start_lateral"]),
              "fastsim_grid": json_list([cpl.args[3][ck.S_FS_NX], cpl.args[3][ck.S_FS_NY]])}
     static = {"track_frequencies": (("track_mode",), track.frequencies, {"units": "Hz"})}
     writer = RS.RunWriter(out, slots, p.to_toml(), states=states, seed=seed, attrs=attrs, static=static,

@@ -11,7 +11,8 @@ finishes in minutes — the transfer function of so short a section has one or t
 model on the paper's 14 m studied length, rolling with the steady curving contact state of the
 leading wheelset's low-rail contact (``railcorr.studies.contact_state``) — labelled
 "rigid prescribed motion (no vehicle-track dynamics)" in the summary and on every figure.
-``--quick``: 0.6 m, nominal contact state (no curving pre-process).
+``--quick``: 0.6 m; the prescribed model then uses the nominal contact state (no curving
+pre-process; the dynamics always start from the curving pre-process).
 
 Writes: ``run.nc`` (+ its rail surface), ``wear_fastsim.nc``, ``wear_variational.nc``,
 ``transfer_function.nc`` / ``.csv``, ``transfer_function.png``, ``wear_<contact>.png``,
@@ -19,13 +20,13 @@ Writes: ``run.nc`` (+ its rail surface), ``wear_fastsim.nc``, ``wear_variational
 """
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
 
 from railcorr.studies import passage as ps
 from railcorr.studies.contact_state import steady_contact
-from railcorr.studies.figures import close_all
 
 #: studied length with the dynamics [m] (shortened from 14 m to stay within minutes; the run adds
 #: the run-in ``passage.DYNAMICS_TRANSIENT`` before it)
@@ -70,16 +71,17 @@ def run(ctx) -> None:
                 f"{1e3 * state.semi_axis_b:.2f} mm, rolling radius {state.rolling_radius:.4f} m")
         ctx.record["contact_state"] = state.as_dict()
     surface = ps.rail_surface(p, length, kind)
-    start = ps.dynamics_start(kind, ctx.contact_state, p)
-    if start is not None:
-        ctx.say(f"dynamics start: wheelsets displaced {1e3 * start[0]:+.2f} / {1e3 * start[1]:+.2f} mm towards the "
-                "high rail (steady curving pre-process)")
     if kind == "dynamics":
         ctx.say(f"dynamics run of {ps.run_length(kind, length):g} m; its first {ps.DYNAMICS_TRANSIENT:g} m (run-in from "
                 "the quasi-static start) are excluded from the wear")
     t0 = time.perf_counter()
-    run_path = ps.simulate_passage(kind, p, WHEEL, surface, ctx.path("run.nc"), ps.run_length(kind, length), state,
-                                   start_lateral=start)
+    run_path = ps.simulate_passage(kind, p, WHEEL, surface, ctx.path("run.nc"), ps.run_length(kind, length), state)
+    if kind == "dynamics":
+        from railcorr.results import run_attrs
+
+        start = json.loads(run_attrs(run_path)["start_lateral"])
+        ctx.say(f"dynamics start: wheelsets displaced {1e3 * start[0]:+.2f} / {1e3 * start[1]:+.2f} mm towards the "
+                "high rail (steady curving pre-process)")
     if kind == "prescribed":
         ctx.path(f"{run_path.name}.rail_{ps.side_of(WHEEL)}.npz")
     ctx.say(f"simulation: {time.perf_counter() - t0:.1f} s -> {run_path.name}")
@@ -97,7 +99,6 @@ def run(ctx) -> None:
                 f"{abs(a['worn_volume_rail'] - a['worn_volume_contact']) / a['worn_volume_contact']:.1e}); "
                 f"mean wear depth per passage on the studied section {_mean_depth(pw.wear) * 1e9:.3f} nm")
         tfs[contact] = pw.transfer()
-        close_all()
     ds = xr.concat([tfs[c].expand_dims(contact=[c]) for c in tfs], dim="contact", join="outer")
     ds.attrs.update({"simulator": label, "definition": "Eq. 21: DFT(wear of one passage, low-pass, mean removed, "
                      "laterally smoothed) / DFT(irregularity), 1/24-octave H1 band estimate (railcorr.spectra)"})
@@ -106,7 +107,6 @@ def run(ctx) -> None:
     plots.transfer_function([tfs["variational"], tfs["fastsim"]], labels=[names["variational"], names["fastsim"]],
                             path=ctx.path("transfer_function.png"),
                             title=f"wear/irregularity transfer function (1 passage, mu 0.3)\n{label}")
-    close_all()
     ctx.say("transfer function Eq. (21), 1/24 octave:")
     for c in ("variational", "fastsim"):
         for line in ps.describe_transfer(tfs[c], names[c]):

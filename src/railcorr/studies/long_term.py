@@ -30,8 +30,7 @@ def _loop(ctx, kind, case, overrides, passages, length, monitor=None):
     p = ctx.params(case, overrides)
     state = steady_contact(p, WHEEL, source=ctx.contact_state) if kind == "prescribed" else None
     res = gl.run_loop(p, passages, ctx.out / f"checkpoint_{case}", kind, WHEEL, "variational", length, state,
-                      monitor_wavelength=monitor, progress=ctx.log,
-                      start_lateral=ps.dynamics_start(kind, ctx.contact_state, p))
+                      monitor_wavelength=monitor, progress=ctx.log)
     files = gl.write_outputs(res, ctx.out / case, ps.simulator_label(kind))
     for f in files:
         ctx.path(str(f.relative_to(ctx.out)))

@@ -114,7 +114,8 @@ def simulate_passage(kind: str, p, wheel: str, surface, run_path: Path, length: 
                      start_lateral=None) -> Path:
     """Write the stored run of one passage over ``surface`` (x from 0 to ``length``) with the
     simulator ``kind``; ``state``: the ``SteadyContact`` of the prescribed model; ``start_lateral``:
-    the dynamics' initial lateral wheelset offsets [m] (:func:`curving_start_lateral`)."""
+    the dynamics' initial lateral wheelset offsets [m] (None: the steady curving position of the
+    curving pre-process, ``railcorr.simulate.build_model``)."""
     run_path = Path(run_path)
     if kind == "prescribed":
         from railcorr.prescribed_motion import simulate_prescribed
@@ -133,23 +134,6 @@ def simulate_passage(kind: str, p, wheel: str, surface, run_path: Path, length: 
         kw["start_lateral"] = list(start_lateral)
     return Path(f(p, irregularity={side_of(wheel): surface}, contact=detection, out=run_path, length=float(length),
                   progress=progress, **kw))
-
-
-def dynamics_start(kind: str, contact_state: str, p):
-    """Start offsets of the dynamics: the steady curving position when ``contact_state`` is
-    "curving" (the curving pre-process), else None (centred start)."""
-    if kind != "dynamics" or contact_state != "curving":
-        return None
-    return curving_start_lateral(p)
-
-
-def curving_start_lateral(p, cache=True):
-    """Lateral displacements of the leading bogie's two wheelsets in steady curving (towards the
-    high rail, curving pre-process) — the dynamics' quasi-static start position."""
-    from railcorr.models.curving import run_curving
-
-    sd = run_curving(p, cache=cache).steady
-    return [float(sd["lateral_displacement"].sel(wheelset=w)) for w in (1, 2)]
 
 
 @dataclass
