@@ -2,7 +2,9 @@
 ``railcorr.simulate`` (bogie, two flexible wheelsets, reduced track, 4 wheels with online detection,
 Hertz + FASTSIM), the integrator and time step used, and a cProfile of where the time goes.
 
-Run: ``python -m pytest benchmarks/bench_simulate.py --benchmark-only -s`` (prints the profile), or
+Run: ``python -m pytest benchmarks/bench_simulate.py --benchmark-enable -s`` (the figure of merit,
+``wall_per_simulated_s`` of the integration alone, is stored in the benchmark's extra_info; the
+timed run is unprofiled, a second RK44 run prints the cProfile), or
 ``python benchmarks/bench_simulate.py [length_m] [online|kpf] [RK44|DOPRI5] [time_step] [fastsim_n] [profile]``
 for a stand-alone measurement (e.g. ``14 online RK44 1e-5 20``: the full 14 m run).
 """
@@ -54,16 +56,21 @@ def measure(length=LENGTH, contact="online", curve=True, profile=False, integrat
     return res
 
 
-def test_bench_simulate_rk44(benchmark):
-    res = benchmark.pedantic(measure, kwargs=dict(profile=True, integrator="RK44", time_step=1e-5), rounds=1,
-                             iterations=1)
+def _record(benchmark, res):
+    for k in ("wall_per_simulated_s", "wall_integration_s", "simulated_s", "coupling_calls", "steps"):
+        benchmark.extra_info[k] = res[k]
     print({k: v for k, v in res.items() if k != "profile"})
-    print(res["profile"])
+
+
+def test_bench_simulate_rk44(benchmark):
+    res = benchmark.pedantic(measure, kwargs=dict(integrator="RK44", time_step=1e-5), rounds=1, iterations=1)
+    _record(benchmark, res)
+    print(measure(profile=True, integrator="RK44", time_step=1e-5)["profile"])  # where the time goes
 
 
 def test_bench_simulate_dopri5(benchmark):
     res = benchmark.pedantic(measure, kwargs=dict(integrator="DOPRI5", time_step=1e-4), rounds=1, iterations=1)
-    print({k: v for k, v in res.items() if k != "profile"})
+    _record(benchmark, res)
 
 
 if __name__ == "__main__":

@@ -152,5 +152,6 @@ def test_bench_exudyn_track_alone_speed(benchmark, cutoff, vcut, threshold):
 
     run()  # warm up (numba, caches)
     sps = benchmark.pedantic(run, rounds=2, iterations=1)
+    benchmark.extra_info["wall_per_simulated_s"] = sps  # the solver alone (the timed call includes the build)
     print(f"\ncut-off {cutoff:.0f} Hz (vertical {vcut:.0f} Hz), damping threshold {threshold}: {tr.n_modes} modes, D nnz "
           f"{tr.modal_damping.nnz}: {sps:.1f} s wall per simulated s (RK44, h = 1e-5)")

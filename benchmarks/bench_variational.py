@@ -12,6 +12,9 @@ rest, the usual situation in the post-processing of the paper) and, separately, 
 """
 import os
 
+# Single thread by construction: the solvers' FFTs use scipy.fft with workers=1 and their numba
+# kernels are serial. These variables only pin BLAS/numba pools when this module is imported first
+# (in a combined run the pools already exist; the hot paths do not use BLAS).
 for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 

@@ -160,7 +160,7 @@ def test_growth_cli_resumes_and_matches_uninterrupted(tmp_path, override_file, m
     args[args.index("prescribed")] = "dynamics"
     r = runner.invoke(app, args)
     assert r.exit_code == 1
-    assert "refusing to resume" in r.output or "not available" in r.output
+    assert "refusing to resume" in r.output
 
 
 def test_growth_cli_bad_input(tmp_path, override_file):

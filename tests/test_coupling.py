@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402  (a pinned dependency: a broken install must fail, not skip)
 
 from railcorr.contact import detection as D  # noqa: E402
 from railcorr.contact.hertz import hertz, hertz_force  # noqa: E402
@@ -107,9 +107,21 @@ def test_kernel_contact_matches_detection_and_hertz(track):
         assert rec[row, ck.REC["semi_axis_longitudinal"]] == pytest.approx(hz.a, rel=1e-3)
         assert rec[row, ck.REC["semi_axis_lateral"]] == pytest.approx(hz.b, rel=1e-3)
         # rigid track here (track q = 0) except the residual compliance in series: N below Hertz alone
-        assert N <= hertz_force(A_k, B_k, rec[row, ck.REC["hertz_approach"]], mat) * 1.001
-        assert N >= 0.5 * hertz_force(A_k, B_k, rec[row, ck.REC["hertz_approach"]], mat)
+        assert N < hertz_force(A_k, B_k, rec[row, ck.REC["hertz_approach"]], mat)
     assert np.all(np.isfinite(f))
+    # without the residual compliance the normal force is Hertz's for the kernel's approach and
+    # curvatures (contact.hertz, elliptic integrals; the kernel uses its fast table)
+    args = list(cpl.args)
+    assert args[7].shape[0] == 2 and args[7].ndim >= 2  # the per-rail residual compliance blocks
+    args[7] = np.zeros_like(args[7])
+    f0, rec0 = np.zeros_like(f), np.zeros_like(rec)
+    wstate = np.zeros((2, 8))
+    wstate[:, 4:6] = -1.0
+    ck.contact_kernel(q, qd, *args, f0, rec0, wstate)
+    for row in (0, 2):
+        A_k, B_k, delta = (rec0[row, ck.REC[k]] for k in ("hertz_A", "hertz_B", "hertz_approach"))
+        assert rec0[row, ck.REC["normal_force"]] == pytest.approx(hertz_force(A_k, B_k, delta, mat), rel=1e-5)
+        assert rec0[row, ck.REC["normal_force"]] > rec[row, ck.REC["normal_force"]]
 
 
 def test_loss_of_contact_gives_zero_force_and_flag(track):

@@ -26,7 +26,7 @@ import time
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402  (a pinned dependency: a broken install must fail, not skip)
 
 from railcorr.contact.profiles import WheelsetGeometry  # noqa: E402
 from railcorr.models import contact_kernel as ck  # noqa: E402

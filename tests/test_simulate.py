@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("exudyn")
+import exudyn  # noqa: E402,F401  (a pinned dependency: a broken install must fail, not skip)
 
 from railcorr.results import REQUIRED_CONTACT_VARIABLES, open_run  # noqa: E402
 from railcorr.simulate import SimulationError, simulate  # noqa: E402
@@ -33,6 +33,14 @@ def test_straight_run_static_equilibrium_and_schema(tmp_path):
     Q = np.array(eval(ds.attrs["static_wheel_loads"])).reshape(2, 2)
     loads = _wheel_loads(ds)  # (wheelset, side, time)
     assert np.max(np.abs(loads[:, :, :50] / Q[:, :, None] - 1.0)) < 0.01
+    # and the model's static loads are the axle load of the parameter set (12.5 t, paper 3.2) per
+    # axle, each wheel within 1 % of half of it (the gear-disc offset splits them by ~0.8 %)
+    from railcorr.params import load
+
+    p = load("stockholm-c20")
+    q_nom = p.vehicle.axle_load * p.operation.gravity / 2
+    np.testing.assert_allclose(Q.sum(axis=1), 2 * q_nom, rtol=2e-3)
+    np.testing.assert_allclose(loads[:, :, :50].mean(axis=2), q_nom, rtol=0.012)
     assert ds.sizes["time"] == pytest.approx(0.03 / ds.attrs["speed"] / ds.attrs["time_step"], abs=2)
 
 

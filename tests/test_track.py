@@ -358,7 +358,7 @@ def test_from_params_reads_the_toml(reader):
     tp = TrackParameters.from_params(p)
     assert tp.EI_vertical == 4.32e6 and tp.pad_k_roll == 300e3 and tp.bays == 70
     assert tp.elements_per_bay == 20 and tp.sleeper_mass == 125.0
-    assert tp.truncation_correction in ("none", "static_residual")
+    assert tp.truncation_correction == "static_residual"
     assert tp.cutoff_frequency == 300.0 and tp.vertical_cutoff_frequency == 1000.0
     assert tp.damping_coupling_threshold == 0.03
 

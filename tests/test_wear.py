@@ -147,14 +147,12 @@ def test_processing_options(sinus_run):
     assert abs(p.sum()) <= 1e-9 * np.abs(p).sum()      # steady part removed
     assert np.all(proc["wear_depth_processed_element"].values[~valid] == 0.0)
     # low-pass at 300 Hz (2.3 cm at 25 km/h) keeps 5 cm, removes 1 cm
-    x = raw["x_element"].values[valid]
     lp = postprocess(path, contact="fastsim", lowpass_frequency=300.0, subtract_mean=False,
                      lateral_smoothing=True, magnification=1.0)
     f = lp["wear_depth_processed_element"].values[valid, 0]
     g = raw["wear_depth_element"].values[valid].mean(axis=1)
     m5, _ = single_wavelength_phase(f, g, surf.element_length, LAM)
     assert m5 == pytest.approx(1.0, abs=0.02)
-    assert np.all(np.isfinite(x))
 
 
 def test_bad_input(sinus_run):
@@ -179,7 +177,8 @@ def test_wear_figures(sinus_run, tmp_path):
     plots.wear_line(w, path=tmp_path / "w.png")
     plots.transfer_function([tf], labels=["fastsim"], path=tmp_path / "tf.png")
     assert (tmp_path / "w.png").exists() and (tmp_path / "tf.png").exists()
-    # the 5 cm band: in phase (phase delay small), magnitude = M x the per-passage ratio
+    # the 5 cm band: in phase (phase delay small); its magnitude against the analytic wear
+    # modulation is asserted in the tests above, here only the figures' data path
     j = int(np.argmin(abs(tf["wavelength"].values - LAM)))
     assert abs(tf["phase"].values[j]) < 0.05
 
