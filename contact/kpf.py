@@ -288,6 +288,20 @@ class KPFTable:
                         active=exists & (out["gap"] <= self.tolerance), **out)
 
 
+def contact_quantities(wheel_profile, s, roll, yw, m_r, k_w, k_r):
+    """Contact angle delta [rad, track frame], rolling radius rho [m] and Hertz relative curvatures
+    A (rolling direction), B (lateral) [1/m] of contact points found by ``WheelRailGap`` (fields
+    yw, m_r, k_w, k_r), for the wheel of side sign ``s`` (+1 high, -1 low) at wheelset ``roll`` [rad].
+    A: the wheel's circumferential normal curvature, cos of the normal's angle from the wheel's own
+    radial direction (the contact angle relative to the rolled axle, delta - s roll) over rho;
+    B: the difference of the profile curvatures measured along the normal."""
+    delta = np.arctan(s * m_r)
+    rho = wheel_profile.r0 + wheel_profile.z(yw)
+    A = np.cos(delta - s * roll) / (2.0 * rho)
+    B = (k_w - k_r) / (2.0 * (1.0 + m_r * m_r) ** 1.5)
+    return delta, rho, A, B
+
+
 def solve_kpf(ws: WheelsetGeometry, rails: dict[str, RailPlacement], dy, tolerance: float = 1e-4,
               rail_step: float = 2e-4, roll_bracket: float = 0.05) -> KPFState:
     """Solve the rigid wheelset contact for lateral displacements ``dy`` [m] (1-D array).
@@ -337,15 +351,10 @@ def solve_kpf(ws: WheelsetGeometry, rails: dict[str, RailPlacement], dy, toleran
         return np.stack([q[side][key] for side in SIDES], axis=1)
 
     gap = stack("gap") + np.where(stack("exists"), zc[:, None, None], 0.0)
-    m = stack("m_r")
     s = np.array([side_sign(side) for side in SIDES])[None, :, None]
-    delta = np.arctan(s * m)
     yw = stack("yw")
-    rho = ws.profile.r0 + ws.profile.z(yw)
-    # circumferential normal curvature of the wheel: cos of the normal's angle from the wheel's own radial
-    # direction, i.e. the contact angle relative to the rolled axle (delta - s roll)
-    A = np.cos(delta - s * roll[:, None, None]) / (2.0 * rho)
-    B = (stack("k_w") - stack("k_r")) / (2.0 * (1.0 + m * m) ** 1.5)
+    delta, rho, A, B = contact_quantities(ws.profile, s, roll[:, None, None], yw, stack("m_r"), stack("k_w"),
+                                          stack("k_r"))
     exists = stack("exists")
     gap = np.where(exists, gap, NO_CONTACT_GAP)
     return KPFState(dy=dy, roll=roll, zc=zc, exists=exists, active=exists & (gap <= tolerance), gap=gap,

@@ -62,9 +62,9 @@ import numpy as np
 
 from railcorr.contact.creep import CREEP_KNOTS, CREEP_SPLINE
 from railcorr.contact.hertz import FAST_TABLE, FAST_TABLE_STEP, shape_ratio
-from railcorr.contact.kpf import NO_CONTACT_GAP, WheelRailGap
+from railcorr.contact.kpf import NO_CONTACT_GAP, WheelRailGap, contact_quantities
 from railcorr.contact.materials import Material
-from railcorr.contact.profiles import BV50, S1002, SIDES, WheelsetGeometry, place_rails
+from railcorr.contact.profiles import BV50, S1002, SIDES, WheelsetGeometry, place_rails, side_sign
 
 from .curving_kernel import (CONTACT_RECORD_NAMES, N_CONTACT_FIELDS, N_REC_C, N_REC_SEC, N_REC_WS,
                              curving_forces)
@@ -72,7 +72,7 @@ from .track_geometry import RAIL_CENTRE_DISTANCE, TrackAlignment  # noqa: F401  
 
 SLOTS = ("tread", "flange")
 LOAD_COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
-_TABLE_VERSION = "curving-4"
+_TABLE_VERSION = "curving-5"
 
 
 class CurvingError(RuntimeError):
@@ -240,11 +240,8 @@ def _contact_table_compute(flange_back_spacing: float, wheel_radius: float, gaug
     for a, side in enumerate(SIDES):
         sd = WheelRailGap(ws, rails[side], 2e-4)
         q = sd.evaluate(DY.ravel(), RO.ravel())
-        s = 1.0 if side == "high" else -1.0
-        delta = np.arctan(s * q["m_r"])
-        rho = ws.profile.r0 + ws.profile.z(q["yw"])
-        A = np.cos(delta) / (2.0 * rho)
-        B = (q["k_w"] - q["k_r"]) / (2.0 * (1.0 + q["m_r"] ** 2) ** 1.5)
+        delta, rho, A, B = contact_quantities(ws.profile, side_sign(side), RO.ravel()[:, None], q["yw"], q["m_r"],
+                                              q["k_w"], q["k_r"])
         fields = [q["gap"], q["Y"], q["Zr"], delta, rho, A, B, q["yw"], q["y_r"], q["exists"].astype(float)]
         for k, arr in enumerate(fields):
             out[:, :, a, :, k] = np.asarray(arr).reshape(dy.size, roll.size, 2)
