@@ -66,6 +66,7 @@ from railcorr.contact.kpf import NO_CONTACT_GAP, WheelRailGap, contact_quantitie
 from railcorr.contact.materials import Material
 from railcorr.contact.profiles import BV50, S1002, SIDES, WheelsetGeometry, place_rails, side_sign
 
+from .disk_cache import atomic_savez, cache_root
 from .curving_kernel import (CONTACT_RECORD_NAMES, N_CONTACT_FIELDS, N_REC_C, N_REC_SEC, N_REC_WS,
                              curving_forces)
 from .track_geometry import RAIL_CENTRE_DISTANCE, TrackAlignment  # noqa: F401  (re-exported)
@@ -296,10 +297,7 @@ def contact_table(flange_back_spacing: float, wheel_radius: float, gauge: float,
     if out is None:
         out, grid = _contact_table_compute(*args)
         try:
-            d.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(path.name + f".{os.getpid()}.tmp.npz")
-            np.savez(tmp, table=out, grid=grid)
-            os.replace(tmp, path)
+            atomic_savez(path, table=out, grid=grid)
         except OSError:
             pass  # a read-only cache location only costs the recomputation
     out.setflags(write=False)
@@ -715,7 +713,7 @@ _NOT_READ_BY_CURVING = ("meta", "roughness", "wear")
 
 
 def default_cache_dir() -> Path:
-    return Path(os.environ.get("RAILCORR_CACHE", Path.home() / ".cache" / "railcorr")) / "curving"
+    return cache_root() / "curving"
 
 
 def run_curving(params, cache: bool | str | Path = True, **numerics) -> CurvingResult:

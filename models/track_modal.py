@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +37,7 @@ import numba
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from .disk_cache import atomic_savez, cache_root
 from .track_banded import BandedRail
 from .track_fe import NODE_DOF, RailFE, assemble_rail, mirror_signs
 from .track_params import TrackParameters
@@ -242,8 +242,7 @@ def element_residual_blocks(par, fe, br, node_modes, omega) -> np.ndarray:
 # ------------------------------------------------------------------------------------------
 # Disk cache of the modal basis
 def cache_dir() -> Path:
-    d = os.environ.get("RAILCORR_CACHE")
-    return Path(d) if d else Path.home() / ".cache" / "railcorr"
+    return cache_root()
 
 
 def load_or_solve_rail_modes(par: TrackParameters, fe: RailFE | None = None, use_cache: bool = True) -> tuple[RailModes, bool]:
@@ -262,9 +261,6 @@ def load_or_solve_rail_modes(par: TrackParameters, fe: RailFE | None = None, use
             pass  # unreadable cache entry: solve again and overwrite it
     m = solve_rail_modes(par, fe)
     if use_cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-        np.savez(tmp, freq=m.freq, omega=m.omega, zeta=m.zeta, phi=m.phi, node_modes=m.node_modes,
-                 residual=m.residual, damping_full=m.damping_full)
-        os.replace(tmp, path)
+        atomic_savez(path, freq=m.freq, omega=m.omega, zeta=m.zeta, phi=m.phi, node_modes=m.node_modes,
+                     residual=m.residual, damping_full=m.damping_full)
     return m, False

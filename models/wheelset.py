@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import pathlib
 import time
 
@@ -34,6 +33,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 from .axle_geometry import AxleGeometry, AxleGeometryError
+from .disk_cache import atomic_savez, cache_root
 from .axle_mesh import build_axle_mesh
 from .rotations import rxyz_matrix_into
 
@@ -171,11 +171,6 @@ def rigid_fit_matrices(nodes_local, mode_basis, node_ids, centre_local):
 
 
 # ---------------------------------------------------------------------------------------------
-def _cache_dir() -> pathlib.Path:
-    d = os.environ.get("RAILCORR_CACHE")
-    return pathlib.Path(d) if d else pathlib.Path.home() / ".cache" / "railcorr"
-
-
 def _free_free_modes(K, M, n_modes):
     """n_modes smallest non-rigid eigenpairs (M-normalised) of K phi = w^2 M phi.
 
@@ -570,7 +565,6 @@ def _compute(params: WheelsetParameters) -> dict:
 
 
 def _save(path: pathlib.Path, data: dict):
-    path.parent.mkdir(parents=True, exist_ok=True)
     arrs = {k: v for k, v in data.items() if isinstance(v, np.ndarray)}
     for nm in ("M", "K"):
         A = data[nm].tocsr()
@@ -579,18 +573,16 @@ def _save(path: pathlib.Path, data: dict):
     for i, ids in enumerate(data["disc_nodes"]):
         arrs[f"disc_nodes_{i}"] = ids
     arrs["n_discs"] = np.array(len(data["disc_nodes"]))
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, **arrs)
-    os.replace(tmp, path)
+    atomic_savez(path, **arrs)
 
 
 def _load(path: pathlib.Path) -> dict:
-    z = np.load(path)
-    data = {k: z[k] for k in ("nodes", "modes", "eigenvalues", "axis_nodes", "journal_left", "journal_right")}
-    for nm in ("M", "K"):
-        data[nm] = sp.csr_matrix((z[nm + "_data"], z[nm + "_indices"], z[nm + "_indptr"]),
-                                 shape=tuple(z[nm + "_shape"]))
-    data["disc_nodes"] = [z[f"disc_nodes_{i}"] for i in range(int(z["n_discs"]))]
+    with np.load(path) as z:
+        data = {k: z[k] for k in ("nodes", "modes", "eigenvalues", "axis_nodes", "journal_left", "journal_right")}
+        for nm in ("M", "K"):
+            data[nm] = sp.csr_matrix((z[nm + "_data"], z[nm + "_indices"], z[nm + "_indptr"]),
+                                     shape=tuple(z[nm + "_shape"]))
+        data["disc_nodes"] = [z[f"disc_nodes_{i}"] for i in range(int(z["n_discs"]))]
     return data
 
 
@@ -606,7 +598,7 @@ def build_wheelset(params, *, use_cache: bool = True, cache_dir=None, **kw) -> W
         params = WheelsetParameters.from_params(params, **kw)
     elif kw:
         params = dataclasses.replace(params, **kw)
-    path = pathlib.Path(cache_dir or _cache_dir()) / f"wheelset-{params.cache_key()}.npz"
+    path = pathlib.Path(cache_dir or cache_root()) / f"wheelset-{params.cache_key()}.npz"
     t0 = time.perf_counter()
     if use_cache and path.exists():
         try:
