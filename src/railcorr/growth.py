@@ -117,17 +117,11 @@ def update_surface(surface, wear):
     """The rail surface after removing the processed (magnified) wear of a post-process result
     ``wear`` (``wear_depth_processed_element``, element-wise, volume-conserving transfer of
     ``RailSurface.apply_wear``). Returns a new surface on the same mesh; ``surface`` is unchanged."""
-    from railcorr.contact.rail_surface import RailSurface
-
     d = np.asarray(wear["wear_depth_processed_element"].values)
     if d.shape != (surface.nx, surface.ny):
         raise GrowthError(f"update_surface: wear field of shape {d.shape} does not match the mesh "
                           f"({surface.nx}, {surface.ny})")
-    x0, x1 = surface.x_range
-    new = RailSurface(x1 - x0, surface.half_width, surface.element_length, surface.element_width, x0)
-    if (new.nx, new.ny) != (surface.nx, surface.ny):
-        raise GrowthError("update_surface: could not rebuild the mesh layout")
-    new.add(surface.nodes)
+    new = surface.copy()
     new.apply_wear(d, 0)
     return new
 
@@ -270,6 +264,7 @@ def run(params, passages: int = 400, checkpoint_dir=None, simulate: Callable[[Si
 
     from railcorr.contact.rail_surface import RailSurface
 
+    surface = wear = None  # this cycle's surface and wear, kept in memory once loaded or computed
     while not state["finished"]:
         i = state["iteration"]
         surf_path = cdir / state["surfaces"][-1]
@@ -286,7 +281,7 @@ def run(params, passages: int = 400, checkpoint_dir=None, simulate: Callable[[Si
         if state["stage"] == "simulated":
             rp = Path(state["run"])
             rp = rp if rp.is_absolute() else cdir / rp
-            surface = RailSurface.load(surf_path)
+            surface = surface if surface is not None else RailSurface.load(surf_path)
             wear = postprocess(rp, contact=contact, wheel=wheel, surfaces={side: surface},
                                options=replace(options, magnification=float(m_i)))
             _atomic_save_dataset(wear, wear_path)
@@ -295,9 +290,10 @@ def run(params, passages: int = 400, checkpoint_dir=None, simulate: Callable[[Si
         if state["stage"] == "postprocessed":
             import xarray as xr
 
-            surface = RailSurface.load(surf_path)
-            with xr.open_dataset(wear_path, engine="h5netcdf") as w:
-                wear = w.load()
+            surface = surface if surface is not None else RailSurface.load(surf_path)
+            if wear is None:  # resumed at this stage: the post-process result is on disk
+                with xr.open_dataset(wear_path, engine="h5netcdf") as w:
+                    wear = w.load()
             new = update_surface(surface, wear)
             nxt = cdir / f"surface_{i + 1:04d}.npz"
             _atomic_save_surface(new, nxt)
@@ -308,6 +304,7 @@ def run(params, passages: int = 400, checkpoint_dir=None, simulate: Callable[[Si
             state.update(iteration=i + 1, stage="start", passages_done=done, surfaces=state["surfaces"] + [nxt.name],
                          finished=done >= int(passages))
             _write_state(state_path, state)
+            surface, wear = new, None
     return GrowthResult(cdir, [cdir / s for s in state["surfaces"]], state["passages_done"])
 
 
