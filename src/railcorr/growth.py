@@ -177,23 +177,13 @@ def initial_surface_from_params(p, length: float | None = None, x_start: float =
     from railcorr import roughness as rough
     from railcorr.contact.rail_surface import RailSurface
 
-    n, r = p.numerics, p.roughness
-    if length is None:
-        length = float(p.track.bays) * float(p.track.sleeper_spacing)
-    h = float(n.rail_element_length)
-    surf = RailSurface(length, float(n.rail_surface_half_width), h, float(n.rail_element_width), x_start)
-    if r.kind == "none":
+    surf = RailSurface.from_params(p, length, x_start)
+    if str(p.roughness.kind) == "none":
         return surf
     # samples one element beyond both ends so that the spline covers the mesh
-    span = length + 2 * h
-    if r.kind == "broadband":
-        x, z = rough.broadband(span, h, int(r.seed), (float(r.wavelength_min), float(r.wavelength_max)),
-                               int(r.sines_per_band), x_start=x_start - h)
-    elif r.kind == "sinusoid":
-        amp = float(r.sinusoid_amplitude) or None
-        x, z = rough.sinusoid(span, h, float(r.sinusoid_wavelength), amp, x_start=x_start - h)
-    else:
-        raise GrowthError(f"roughness.kind must be 'broadband', 'sinusoid' or 'none', got {r.kind!r}")
+    h = float(p.numerics.rail_element_length)
+    x0, x1 = surf.x_range
+    x, z = rough.profile_from_params(p.roughness, (x1 - x0) + 2 * h, h, x_start=x0 - h)
     surf.set_profile(x, z)
     return surf
 

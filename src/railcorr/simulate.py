@@ -59,7 +59,6 @@ def _irregularity_surfaces(p, irregularity, track_length: float) -> tuple[dict, 
     None = from the parameters; "none"; a dict of RailSurfaces; or an (x, r) profile for the rail(s) of
     ``roughness.rail``. Returns (surfaces, seed)."""
     from railcorr.contact.rail_surface import RailSurface
-    from railcorr import roughness as R
 
     rough = p.roughness
     rails = {"low": ("low",), "high": ("high",), "both": ("low", "high")}
@@ -77,7 +76,10 @@ def _irregularity_surfaces(p, irregularity, track_length: float) -> tuple[dict, 
     if irregularity is None:
         if str(rough.kind) == "none":
             return {}, None
-        x, r = R.profile_from_params(rough, track_length, float(n.rail_element_length))
+        from railcorr.growth import initial_surface_from_params  # the loop's initial surface, same mesh
+
+        surface = initial_surface_from_params(p, track_length)
+        return {side: surface.copy() for side in rails[str(rough.rail)]}, seed
     else:
         try:
             x, r = (np.asarray(a, float) for a in irregularity)
