@@ -154,3 +154,21 @@ def test_cli_simulate(tmp_path):
     assert ds.attrs["complete"] == 1
     bad = CliRunner().invoke(app, ["simulate", "stockholm-c20", "--contact", "magic"])
     assert bad.exit_code == 2 and "contact" in bad.output
+
+
+def test_surfaces_built_by_the_run_are_stored_for_the_postprocess(tmp_path):
+    """An (x, r) irregularity becomes a rail surface that the run stores and names, so that
+    railcorr.wear finds it without --surface; its heights are the given profile."""
+    from railcorr.contact.rail_surface import RailSurface
+    from railcorr.results import run_attrs
+
+    x = np.linspace(0.0, 0.5, 501)
+    r = 2e-6 * np.sin(2 * np.pi * x / 0.05)
+    path = simulate("stockholm-c20", irregularity=(x, r), out=tmp_path / "irr.nc", length=0.005, curve=False,
+                    progress=False)
+    a = run_attrs(path)
+    name = a["rail_surface_low"]  # stockholm-c20: roughness on the low rail
+    surf = RailSurface.load(tmp_path / name)
+    xq = np.array([0.1234, 0.3])
+    np.testing.assert_allclose(surf.height(xq, np.zeros(2)), 2e-6 * np.sin(2 * np.pi * xq / 0.05), atol=2e-9)
+    assert "rail_surface_high" not in a

@@ -289,7 +289,7 @@ def build_model(params, irregularity=None, contact: str = "online", length: floa
 
     return dict(mbs=mbs, coupling=cpl, bogie=bh, wheelset=ws, track=track, params=p, speed=V, length=length,
                 end_time=T, s_flex0=s_flex0, x_bogie0=x_bogie0, loads=loads, seed=seed, curve=curve,
-                contact=contact, segments=seg, s_end=s_end, curving_used=cres is not None,
+                contact=contact, segments=seg, s_end=s_end, curving_used=cres is not None, surfaces=surfaces,
                 start_lateral=[0.0, 0.0] if start_lateral is None else [float(v) for v in np.ravel(start_lateral)])
 
 
@@ -310,6 +310,8 @@ def simulate(params, irregularity=None, contact: str = "online", out=None, lengt
     fastsim_grid: (nx, ny) of FASTSIM during the time integration (default None = the parameters'
     ``numerics.dynamics_fastsim_nx/ny``, 20 x 20 in stockholm-c20: creep forces within 0.6 % of 80 x 80 for this
     case at half the cost of 40 x 40; the wear post-process uses ``numerics.fastsim_nx/ny`` on the stored data).
+    Rail surfaces built here (irregularity from the parameters or an (x, r) profile) are stored next to
+    the run as ``<run>.rail_<side>.npz`` and named in its attributes, as the post-process expects.
     Returns the path of the dataset (``results.open_run`` reads it)."""
     import exudyn as exu
     from tqdm import tqdm
@@ -364,6 +366,15 @@ def simulate(params, irregularity=None, contact: str = "online", out=None, lengt
              "alignment_segments": json.dumps(np.asarray(m["segments"]).tolist()), "alignment_end": float(m["s_end"]),
              "curving_preprocess": int(bool(m["curving_used"])), "start_lateral": json_list(m["start_lateral"]),
              "fastsim_grid": json_list([cpl.args[3][ck.S_FS_NX], cpl.args[3][ck.S_FS_NY]])}
+    if not isinstance(irregularity, dict):
+        # surfaces built here (from the parameters or an (x, r) profile): stored next to the run so that
+        # the wear post-process finds them (results: attribute rail_surface_<side>); surfaces passed in
+        # belong to the caller, who passes them to the post-process too
+        for side, surf in m["surfaces"].items():
+            name = f"{out.name}.rail_{side}.npz"
+            out.parent.mkdir(parents=True, exist_ok=True)
+            surf.save(out.parent / name)
+            attrs[f"rail_surface_{side}"] = name
     static = {"track_frequencies": (("track_mode",), track.frequencies, {"units": "Hz"})}
     writer = RS.RunWriter(out, slots, p.to_toml(), states=states, seed=seed, attrs=attrs, static=static,
                           chunk_steps=chunk_steps, overwrite=overwrite)
