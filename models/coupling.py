@@ -143,11 +143,11 @@ class ContactSettings:
         o, n, m, v, t = p.operation, p.numerics, p.materials, p.vehicle, p.track
         kw = dict(youngs_modulus=m.youngs_modulus, poisson_ratio=m.poisson_ratio, friction_tread=o.friction_tread,
                   friction_gauge_face=o.friction_gauge_face,
-                  gauge_face_contact_angle=getattr(o, "gauge_face_contact_angle", 0.35),
+                  gauge_face_contact_angle=o.gauge_face_contact_angle,
                   element=n.contact_element_size, fastsim_nx=int(n.fastsim_nx), fastsim_ny=int(n.fastsim_ny),
                   wheel_radius=v.wheel_radius, flange_back_spacing=v.flange_back_spacing, gauge=t.gauge,
                   gauge_widening=t.gauge_widening, inclination=p.rail.inclination,
-                  measuring_depth=getattr(t, "gauge_measuring_depth", 0.014))
+                  measuring_depth=t.gauge_measuring_depth)
         kw.update(overrides)
         return cls(**kw)
 

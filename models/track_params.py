@@ -173,12 +173,9 @@ class TrackParameters:
             cutoff_frequency=t.modal.cutoff_frequency,
             truncation_correction=str(t.modal.truncation_correction),
             lateral_point_depth=t.gauge_measuring_depth,
+            damping_coupling_threshold=t.modal.damping_coupling_threshold,
+            vertical_cutoff_frequency=t.modal.vertical_cutoff_frequency,
         )
-        # New key (added to the TOML by the track helper); older schemas may not expose it yet.
-        for key in ("damping_coupling_threshold", "vertical_cutoff_frequency"):
-            v = getattr(t.modal, key, None)
-            if v is not None:
-                kw[key] = float(v)
         kw = {k: (float(v) if isinstance(v, (int, float)) and k not in ("bays", "elements_per_bay") else v)
               for k, v in kw.items()}
         kw.update(overrides)

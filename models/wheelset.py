@@ -61,16 +61,14 @@ class WheelsetParameters:
     def from_params(cls, p, **kw):
         """From a railcorr parameter object (sections vehicle, vehicle.wheelset, materials)."""
         w = p.vehicle.wheelset
-        opt = lambda name, default: getattr(w, name, default)  # noqa: E731 (keys added by this module)
         geom = AxleGeometry.from_wheelset_parameters(
             wheel_radius=p.vehicle.wheel_radius, wheel_mass=w.wheel_mass, wheel_width=w.wheel_width,
-            wheel_position=opt("wheel_position", p.vehicle.taping_line_distance / 2),
+            wheel_position=p.vehicle.taping_line_distance / 2,
             wheel_seat_diameter=w.wheel_seat_diameter, axle_body_diameter=w.axle_body_diameter,
             journal_diameter=w.journal_diameter, journal_distance=w.journal_distance,
             axle_length=w.axle_length, disc_mass=w.disc_mass, disc_position=w.disc_position,
             disc_radius=w.disc_radius, disc_width=w.disc_width,
-            central_seat_diameter=opt("central_seat_diameter", None),
-            central_seat_length=opt("central_seat_length", 0.0),
+            central_seat_diameter=w.central_seat_diameter, central_seat_length=w.central_seat_length,
             youngs_modulus=p.materials.youngs_modulus, poisson_ratio=p.materials.poisson_ratio,
             density=p.materials.density)
         return cls(geometry=geom, rolling_radius=p.vehicle.wheel_radius, **kw)

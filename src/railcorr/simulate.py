@@ -39,7 +39,6 @@ from pathlib import Path
 import numpy as np
 
 INTEGRATORS = ("RK44", "DOPRI5", "GeneralizedAlpha")
-#: FASTSIM grid of the time integration (measured: |F(20 x 20) - F(80 x 80)| <= 10 N of 2-11 kN, i.e. <= 0.6 %)
 
 
 class SimulationError(ValueError):
@@ -138,12 +137,11 @@ def build_model(params, irregularity=None, contact: str = "online", length: floa
     ``params``, ``speed``, ``length``, ``end_time``, ``s_flex0``, ``x_bogie0``, ``loads``, ``seed``."""
     import exudyn as exu
 
-    from railcorr.models import contact_kernel as ck
     from railcorr.models import coupling as CP
     from railcorr.models.bogie import build_bogie, carbody_share_load, BogieParameters
     from railcorr.models.suspension import SecondaryLoadTable
     from railcorr.models.track import build_track
-    from railcorr.models.track_geometry import TrackAlignment
+    from railcorr.models.track_geometry import TrackAlignment, alignment_eval_kernel
     from railcorr.models.wheelset import build_wheelset
     from railcorr.contact.profiles import WheelsetGeometry
 
@@ -170,8 +168,7 @@ def build_model(params, irregularity=None, contact: str = "online", length: floa
         if s_flex0 + L_track > al.length:
             raise SimulationError("curve.circular_length is too short for the flexible track section")
         seg0 = al.segments
-        _, _, psi_mid, _, _, _ = __import__("railcorr.models.track_geometry", fromlist=["x"]).alignment_eval_kernel(
-            s_flex0 + x_bogie0 + 0.5 * length, seg0)
+        _, _, psi_mid, _, _, _ = alignment_eval_kernel(s_flex0 + x_bogie0 + 0.5 * length, seg0)
         seg = _rotated_segments(seg0, psi_mid)
         s_end = al.length
         radius = float(p.curve.radius)

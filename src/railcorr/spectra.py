@@ -65,6 +65,13 @@ def fractional_octave_bands(wavelength_min: float, wavelength_max: float, bands_
     return (1.0 / lam)[::-1], (1.0 / lam_hi)[::-1], (1.0 / lam_lo)[::-1]
 
 
+
+def _band_index(kappa, klo, khi):
+    """(band, valid): DFT bin k belongs to band j if klo_j <= kappa_k < khi_j (valid), band j."""
+    band = np.searchsorted(khi, kappa, side="right")
+    valid = (band < khi.size) & (kappa >= klo[np.minimum(band, khi.size - 1)])
+    return band, valid
+
 def _window(n: int, kind: str | None) -> np.ndarray:
     if kind in (None, "none", "boxcar"):
         return np.ones(n)
@@ -99,8 +106,7 @@ def transfer_function(wear, irregularity, dx: float, wavelength_min: float = 0.0
     R = np.fft.rfft(r * win)
     kappa = np.fft.rfftfreq(w.size, dx)
     kc, klo, khi = fractional_octave_bands(wavelength_min, wavelength_max, bands_per_octave)
-    band = np.searchsorted(khi, kappa, side="right")       # bin k belongs to band j if klo_j <= kappa < khi_j
-    valid = (band < kc.size) & (kappa >= klo[np.minimum(band, kc.size - 1)])
+    band, valid = _band_index(kappa, klo, khi)
     idx = band[valid]
     nb = kc.size
     cross = np.bincount(idx, weights=(W[valid] * np.conj(R[valid])).real, minlength=nb) \
@@ -193,8 +199,7 @@ def quotient_spectrogram(present, initial, dx: float, window_length: float = 2.3
         wl = 1.0 / kappa[sel]
     else:
         kc, klo, khi = fractional_octave_bands(wavelength_min, wavelength_max, bands_per_octave)
-        band = np.searchsorted(khi, kappa, side="right")
-        valid = (band < kc.size) & (kappa >= klo[np.minimum(band, kc.size - 1)])
+        band, valid = _band_index(kappa, klo, khi)
         onehot = np.zeros((kappa.size, kc.size))
         onehot[np.flatnonzero(valid), band[valid]] = 1.0
         count = onehot.sum(axis=0)

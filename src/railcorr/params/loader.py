@@ -21,6 +21,7 @@ from . import consistency
 from .errors import ParameterError
 from .messages import fmt, translate
 from .schema import ParameterSet, field_unit, leaf_kind
+from .serialize import looks_like_leaf as _looks_like_leaf
 
 _DATA_PACKAGE = "railcorr.params"
 _DATA_DIR = "data"
@@ -124,10 +125,6 @@ def _read_overrides(overrides: Any, label: str | None) -> list[tuple[dict[str, A
 
 
 # -- merging overrides into the raw tree ----------------------------------------------------------
-def _looks_like_leaf(node: Any) -> bool:
-    return isinstance(node, Mapping) and ("value" in node or "x" in node or "f" in node)
-
-
 def _unknown_key(path: str, key: str, model: type[BaseModel]) -> str:
     allowed = list(model.model_fields)
     close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.75)

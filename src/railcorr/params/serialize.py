@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 from pydantic import BaseModel
@@ -84,8 +84,14 @@ def _toml_value(v: Any) -> str:
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 
+def looks_like_leaf(node: Any) -> bool:
+    """A mapping that is one parameter ({value, unit, source} or a characteristic table {x, f, ...}),
+    not a section; the one rule for the loader and the TOML writer."""
+    return isinstance(node, Mapping) and ("value" in node or "x" in node or "f" in node)
+
+
 def _is_leaf(v: Any) -> bool:
-    return not isinstance(v, dict) or "value" in v or "x" in v
+    return not isinstance(v, dict) or looks_like_leaf(v)
 
 
 def _emit(tree: dict[str, Any], header: str, lines: list[str]) -> None:
