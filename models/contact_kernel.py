@@ -276,15 +276,15 @@ def contact_kernel(q, qd, wheel_int, wheel_flt, wheel_fit, settings, seg, rail_f
     wheel_int (n_w, 6) int: rigid offset, modal offset, n_modes, rail index (0 low, 1 high), side sign
     (+1 high, -1 low), wheelset index. wheel_flt (n_w, 12): c_b, a_b, rigid node reference coordinates.
     wheel_fit (n_w, 6, n_m_max): T_u (rows 0-2), T_th (rows 3-5). settings (N_SETTINGS,). seg: alignment
-    segments; rail_flt (2, 4): per rail (low, high) origin_y, origin_z, roll, cant-sign cos/sin packed as
-    [origin_y, origin_z, roll, unused]; node_modes (2, n_nodes, 5, n_r), residual (2, n_el, 10, 10);
-    track_off (2,) int: offsets of the rail blocks in q; rail cant (c, s) per rail in rail_cs = settings-free
-    arrays inside rail_flt? no: see ``coupling.KernelData`` (rail_flt columns 3 = cos, irr_f has the rest).
-    ys_cols: column centres of the lateral scan [m]. irr_z (2, n_nodes_max), irr_i (2, 4) int [on, stride, nx,
+    segments; rail_flt (2, 5): per rail (low, high) [origin_y, origin_z, roll, c, s] (rail placement
+    in the track cross-section and the rail's cos/sin of ``Track.kernel_data``, ``coupling._rail_arrays``);
+    node_modes (2, n_nodes, 5, n_r), residual (2, n_el, 10, 10); track_off (2,) int: offsets of the rail
+    blocks in q. ys_cols: column centres of the lateral scan [m]. irr_z (2, n_nodes_max), irr_i (2, 4) int [on, stride, nx,
     ny], irr_f (2, 4) [x0, y0, dx, dy] of the rail surfaces. kpf_tab (n_dy, 2, 2, 13): KPF table on a uniform
     dy grid [dy, side (0 high, 1 low), slot, (exists, gap, y_wheel, y_rail, y_track, z_track, angle, radius,
-    A, B, roll, zc, dy_first)]. wheel_state (n_w, 4) in/out: [in contact, track x, lateral y in the track
-    frame, alignment arclength (Newton start of the next call)].
+    A, B, roll, zc, dy_first)]. wheel_state (n_w, 8) in/out: [in contact, track x, lateral y in the track
+    frame, alignment arclength (Newton start of the next call), first and last column of the last
+    contact window (-1: none), calls since the last full lateral scan, unused].
     """
     n = f.shape[0]
     for i in range(n):
