@@ -103,11 +103,7 @@ def run_loop(p, passages: int, checkpoint_dir, kind: str, wheel: str = "leading_
                      f"{st['passages_done']} passages done)")
     sim = growth_simulator(kind, p, wheel, length, state, detection, progress, n_cycles, start_lateral)
     initial = None if state_file.exists() else ps.rail_surface(p, length, kind)
-    opts = WearOptions.from_params(p, normal=ps.PRESCRIBED_NORMAL) if kind == "prescribed" else WearOptions.from_params(p)
-    if kind == "dynamics":
-        # wear only after the dynamics' run-in (passage.DYNAMICS_TRANSIENT)
-        x_min, x_max = ps.dynamics_wear_window(p, ps.run_length(kind, length), wheel)
-        opts = WearOptions.from_params(p, x_min=x_min, x_max=x_max)
+    opts = ps.wear_options(kind, p, ps.run_length(kind, length), wheel)
     t0 = time.perf_counter()
     res = growth.run(p, passages=int(passages), checkpoint_dir=cdir, simulate=sim, initial_surface=initial,
                      contact=contact, wheel=wheel, side=ps.side_of(wheel), options=opts,

@@ -89,6 +89,21 @@ def dynamics_wear_window(p, length: float, wheel: str) -> tuple[float, float]:
     return x_wheel + DYNAMICS_TRANSIENT, x_wheel + float(length)
 
 
+def wear_options(kind: str, p, run_length: float, wheel: str, **overrides):
+    """The post-process options of one passage of simulator ``kind``: the parameter set's, with the
+    prescribed force in the normal problem (prescribed model, :data:`PRESCRIBED_NORMAL`) or the
+    dynamics' run-in excluded (:func:`dynamics_wear_window` of a run of ``run_length`` m);
+    ``overrides`` (WearOptions fields) win."""
+    from railcorr.wear import WearOptions
+
+    auto = {}
+    if kind == "prescribed":
+        auto["normal"] = PRESCRIBED_NORMAL
+    else:
+        auto["x_min"], auto["x_max"] = dynamics_wear_window(p, run_length, wheel)
+    return WearOptions.from_params(p, **{**auto, **overrides})
+
+
 def side_of(wheel: str) -> str:
     if wheel.endswith("_low"):
         return "low"
@@ -165,23 +180,13 @@ def wear_of_passage(run_path: Path, contact: str, wheel: str, p, monitor_wavelen
     Prescribed-motion runs: variational normal problem with the prescribed force
     (:data:`PRESCRIBED_NORMAL`); dynamics runs: the run-in is excluded (:func:`dynamics_wear_window`)."""
     from railcorr.growth import cycle_outputs
-    from railcorr.wear import WearOptions, postprocess
-
-    opts = WearOptions.from_params(p, **option_overrides)
-    surfaces = None if surface is None else {side_of(wheel): surface}
     from railcorr.results import run_attrs
+    from railcorr.wear import postprocess
 
     attrs = run_attrs(run_path)
-    if "prescribed" in str(attrs.get("model", "")) and "normal" not in option_overrides:
-        from dataclasses import replace
-
-        opts = replace(opts, normal=PRESCRIBED_NORMAL)
-    elif "length" in attrs and opts.x_min is None:
-        # a dynamics run: exclude its run-in (DYNAMICS_TRANSIENT)
-        from dataclasses import replace
-
-        x_min, _ = dynamics_wear_window(p, float(attrs["length"]), wheel)
-        opts = replace(opts, x_min=x_min)
+    kind = "prescribed" if "prescribed" in str(attrs.get("model", "")) else "dynamics"
+    opts = wear_options(kind, p, float(attrs.get("length", 0.0)), wheel, **option_overrides)
+    surfaces = None if surface is None else {side_of(wheel): surface}
     w = postprocess(run_path, contact=contact, wheel=wheel, options=opts, surfaces=surfaces)
     return PassageWear(contact, w, cycle_outputs(w, opts.magnification, monitor_wavelength))
 
