@@ -165,6 +165,22 @@ def test_bad_input(sinus_run):
         postprocess(path, contact="fastsim", magnification=0.0)
 
 
+def test_incomplete_run_is_flagged(sinus_run, tmp_path):
+    import shutil
+
+    import h5py
+
+    path, _, _ = sinus_run
+    cut = tmp_path / path.name
+    shutil.copy(path, cut)
+    for f in path.parent.glob(path.name + ".rail_*"):
+        shutil.copy(f, tmp_path / f.name)
+    with h5py.File(cut, "r+") as f:
+        f.attrs["complete"] = 0  # as left by a run that was killed or failed
+    with pytest.warns(RuntimeWarning, match="incomplete"):
+        postprocess(cut, contact="fastsim")
+
+
 def test_wear_figures(sinus_run, tmp_path):
     from railcorr import plots
     from railcorr.spectra import transfer_function

@@ -407,6 +407,11 @@ def postprocess(run_path, contact: str = "variational", wheel="leading_low", sur
     opts = replace(options or WearOptions(), **overrides) if overrides else (options or WearOptions())
     run_path = Path(run_path)
     ds = open_run(run_path) if dataset is None else dataset
+    if int(ds.attrs.get("complete", 1)) != 1:
+        import warnings
+
+        warnings.warn(f"{run_path}: the run is incomplete (interrupted or failed, attribute complete = 0): "
+                      "the wear covers only its stored steps", RuntimeWarning, stacklevel=2)
     slots, side = select_contacts(ds, wheel)
     surface = _load_surface(run_path, ds, side, surfaces)
     mat = Material(opts.youngs_modulus, opts.poisson_ratio)
