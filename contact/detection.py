@@ -400,9 +400,14 @@ def _windows_from_scan(hs, xs, ys, cosv, margin, rho, x_ref, element, band_half,
     return nout
 
 
+def _band_half_width(y_max: float, element: float) -> float:
+    """Half width of the element lattice over a band |y| <= y_max: whole elements only."""
+    return 0.5 * int(np.floor(2 * y_max / element + 1e-9)) * element
+
+
 def _band_half(profile: PiecewiseProfile, element: float) -> float:
     """Half width of the element lattice over the rail band (same as ``default_grid``)."""
-    return 0.5 * int(np.floor(2 * profile.y_max / element + 1e-9)) * element
+    return _band_half_width(profile.y_max, element)
 
 
 def contact_windows(wheel_profile: PiecewiseProfile, wheel: WheelPose, rail: RailPlacement,
@@ -496,7 +501,7 @@ def default_grid(rail: RailPlacement | None = None, half_length: float = 0.015, 
     if half_width is None:
         half_width = rail.profile.y_max if rail is not None else 0.036
     n = max(1, int(round(half_length / element)))
-    ny = max(1, int(np.floor(2 * half_width / element + 1e-9)))
+    ny = max(1, int(round(2 * _band_half_width(half_width, element) / element)))
     return Grid(x0=(-n + 0.5) * element, y0=(-0.5 * ny + 0.5) * element, dx=element, dy=element,
                 nx=2 * n, ny=ny)
 

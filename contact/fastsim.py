@@ -83,7 +83,12 @@ def flexibility_kernel(a, b, xi, eta, phi, G, c11, c22, c23):
     L1 = 8.0 * a / (3.0 * G * c11)
     L2 = 8.0 * a / (3.0 * G * c22)
     L3 = np.pi * a * np.sqrt(a / b) / (4.0 * G * c23)
-    c = np.sqrt(a * b)
+    return weighted_flexibility(L1, L2, L3, np.sqrt(a * b), xi, eta, phi)
+
+
+@numba.njit(cache=True)
+def weighted_flexibility(L1, L2, L3, c, xi, eta, phi):
+    """Kalker's (1982) creepage-weighted mean of the flexibilities L1, L2, L3 [m/Pa]; c = sqrt(a b)."""
     den = np.sqrt(xi * xi + eta * eta + c * c * phi * phi)
     if den == 0.0:
         return L1
@@ -389,9 +394,7 @@ def fastsim_general(grid: Grid, pz, mu, xi, eta, phi, material: Material, L=None
         L_used = float(L)
     else:
         L1, L2, L3 = (float(v) for v in L)
-        c = np.sqrt(a_eq * b_eq)
-        den = np.sqrt(xi * xi + eta * eta + c * c * phi * phi)
-        L_used = L1 if den == 0.0 else (abs(xi) * L1 + abs(eta) * L2 + c * abs(phi) * L3) / den
+        L_used = weighted_flexibility(L1, L2, L3, float(np.sqrt(a_eq * b_eq)), float(xi), float(eta), float(phi))
     if not (np.isfinite(L_used) and L_used > 0.0):
         raise FastsimInputError(f"fastsim_general: flexibility L must be finite and > 0 m/Pa, got {L_used!r}")
     nx, ny = grid.shape
