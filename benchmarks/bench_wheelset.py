@@ -12,8 +12,7 @@ import sys
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "tests"))
-from reference_setup import default_params  # noqa: E402
-from test_bogie import static_bogie_run  # noqa: E402
+from reference_setup import default_params, static_bogie_run  # noqa: E402
 
 from railcorr.models.wheelset import build_wheelset  # noqa: E402
 

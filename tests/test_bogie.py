@@ -16,61 +16,9 @@ from railcorr.models.bogie import BogieParameters, build_bogie, static_box_force
 from railcorr.models.suspension import (SecondaryLoadTable, SpringTable, SuspensionParameterError,
                                         hermite_eval)
 
-from reference_setup import default_params, explicit_settings
-
-K_CONTACT = 1.4e9       # N/m: linearised Hertz spring at 61 kN (C = 1.1e11 N/m^1.5)
-
+from reference_setup import default_params, explicit_settings, static_bogie_run
 
 # fixture ws (default wheelset, built once per session): tests/conftest.py
-
-
-def static_bogie_run(ws, T=0.3, h=1e-4, record=True):
-    """Run the static test configuration; returns (params, handle, wheel loads [2, 2], max velocity
-    per step, nominal wheel load, wall seconds of the solver alone)."""
-    import time
-    import exudyn as exu
-    import exudyn.utilities as eu
-    p = default_params()
-    SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    bh = build_bogie(p, mbs, wheelset=ws)
-    ground = mbs.AddObject(eu.ObjectGround())
-    q_nom = p.vehicle.axle_load * p.operation.gravity / 2
-    contacts = []
-    for h_ws in bh.wheelsets:
-        for side in range(2):
-            cn = [int(i) for i in ws.contact_nodes(side)]
-            mw = mbs.AddMarker(eu.MarkerSuperElementPosition(bodyNumber=h_ws.object_ffrf, meshNodeNumbers=cn,
-                                                             weightingFactors=[1.0 / len(cn)] * len(cn)))
-            mg = mbs.AddMarker(eu.MarkerBodyPosition(bodyNumber=ground, localPosition=[0.0, 0.0, 0.0]))
-            # f = k (p_wheel - p_ground - offset): offset = q_nom / k gives +q_nom on the wheel at t = 0
-            contacts.append(mbs.AddObject(eu.ObjectConnectorCartesianSpringDamper(
-                markerNumbers=[mg, mw], stiffness=[2e6, 2e6, K_CONTACT], damping=[1e5, 1e5, 6e5],
-                offset=[0.0, 0.0, q_nom / K_CONTACT])))
-    mbs.Assemble()
-    for c in contacts:   # rail contact point = initial (pre-deformed) wheel tread point
-        mg, mw = mbs.GetObjectParameter(c, "markerNumbers")
-        pw = mbs.GetMarkerOutput(mw, exu.OutputVariableType.Position, configuration=exu.ConfigurationType.Initial)
-        mbs.SetMarkerParameter(mg, "localPosition", list(pw))
-    mbs.Assemble()
-    ss = explicit_settings(T, h)
-    vmax = []
-
-    def post(mbs_, t):
-        # vertical and lateral velocities and the frame's angular velocity; rolling along x is a
-        # free mechanism of a bogie on rails (contact points fixed, wheelsets roll), not a vibration
-        nodes = [bh.frame_node] + [w.node_rigid for w in bh.wheelsets]
-        v = [np.abs(mbs_.GetNodeOutput(n, exu.OutputVariableType.Velocity)[1:]).max() for n in nodes]
-        v.append(np.abs(mbs_.GetNodeOutput(bh.frame_node, exu.OutputVariableType.AngularVelocity)).max())
-        vmax.append(max(v))
-        return True
-    if record:
-        mbs.SetPostStepUserFunction(post)
-    t0 = time.perf_counter()
-    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
-    wall = time.perf_counter() - t0
-    loads = np.array([-mbs.GetObjectOutput(c, exu.OutputVariableType.Force)[2] for c in contacts]).reshape(2, 2)
-    return p, bh, loads, np.array(vmax), q_nom, wall
 
 
 def test_static_wheel_loads_on_rigid_straight_track_and_rest(ws):

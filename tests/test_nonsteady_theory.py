@@ -56,7 +56,7 @@ from railcorr.contact.creep import creep_coefficients
 from railcorr.contact.grid import Grid
 from railcorr.contact.influence import influence_coefficients
 from railcorr.contact.variational import solve_normal, solve_tangential
-from test_variational import N100, STEEL, hertz_from_axes
+from reference_setup import N100, STEEL, hertz_from_axes
 
 A_CIRCLE = 5e-3  # semi-axis a = b of the Hertz circle [m]
 MU, XI0 = 0.3, 1e-6  # xi0 << mu p0 / G: linear regime (no element slips)

@@ -10,17 +10,15 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scipy.special import ellipe, ellipk
 
 from railcorr.contact.grid import Grid
 from railcorr.contact.influence import influence_coefficients
 from railcorr.contact.materials import Material
 from railcorr.contact.variational import (ContactSolverError, TangentialState, solve_normal,
                                           solve_tangential)
+from reference_setup import N100, STEEL, hertz_from_axes
 
-STEEL = Material(210e9, 0.28)
 STEEL25 = Material(210e9, 0.25)  # nu of Kalker's tabulated (not interpolated) coefficients
-N100 = 1.0e5
 
 # Kalker 1990, Table E.3 (also the reference data set kalker_coefficients.csv), nu = 0.25:
 # a/b -> (C11, C22, C23): the published table is the reference wherever it applies.
@@ -33,24 +31,6 @@ def kalker_c(a_over_b: float, nu: float):
     from railcorr.contact.creep import creep_coefficients  # other nu: Kalker's table interpolated
 
     return tuple(float(v) for v in creep_coefficients(a_over_b, nu)[:3])
-
-
-def hertz_from_axes(a: float, b: float, N: float, e_star: float):
-    """Johnson (1985) Eq. 4.39-4.41: curvature constants A (along x), B (along y) of h = A x^2 + B y^2,
-    approach delta and peak pressure p0 of the Hertz ellipse with semi-axes a (x) and b (y)."""
-    p0 = 3 * N / (2 * np.pi * a * b)
-    big, small = max(a, b), min(a, b)
-    e2 = 1 - (small / big) ** 2
-    if e2 < 1e-12:
-        a_major = a_minor = p0 * np.pi / (4 * big * e_star)
-        delta = p0 * np.pi * big / (2 * e_star)
-    else:
-        K, E = ellipk(e2), ellipe(e2)  # scipy's parameter m = e^2
-        a_major = p0 / e_star * small / (e2 * big**2) * (K - E)  # curvature along the major axis
-        a_minor = p0 / e_star * small / (e2 * big**2) * ((big / small) ** 2 * E - K)
-        delta = p0 * small / e_star * K
-    A, B = (a_major, a_minor) if a >= b else (a_minor, a_major)
-    return A, B, delta, p0
 
 
 def hertz_problem(a, b, n, material=STEEL, N=N100, margin=1.05, ny=None):
