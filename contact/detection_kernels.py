@@ -25,10 +25,10 @@ and the patch quantities are those of ``detection.py``. The stages, each a numba
 5. patches: 4-connected components of h > 0 (``label_patches``), their sums (``patch_sums``: volume,
    centroid = the contact point, "the centre-of-gravity of the rigid penetration"), the largest overlap
    refined between the grid points (``patch_peaks``: vertex of the parabolas through the largest element and
-   its neighbours; the grid maximum alone is up to (A + B) element^2 / 4 low, ~1 % of a 60 um approach at
-   1 mm) and the overlap's equivalent relative curvatures h0 / (6 var) (second moments of h
-   h0 (1 - x^2/ax^2 - y^2/by^2): var_x = ax^2 / 6, so A_eq = h0 / (6 var_x)), a floor for near-conformal or
-   non-convex local Hessians.
+   its neighbours, their curvature bounded by the patch's second moments; the grid maximum alone is up to
+   (A + B) element^2 / 4 low, ~1 % of a 60 um approach at 1 mm) and the overlap's equivalent relative
+   curvatures h0 / (6 var) (second moments of h0 (1 - x^2/ax^2 - y^2/by^2): var_x = ax^2 / 6, so
+   A_eq = h0 / (6 var_x)), a floor for near-conformal or non-convex local Hessians.
 6. ``patch_geometry``: contact point, normal, contact angle, relative curvatures A, B from the gap Hessian
    (wheel by central differences of the Newton kernel, rail profile analytically, irregularity from its mesh),
    wheel profile coordinate and rolling radius.
@@ -612,11 +612,49 @@ def patch_sums(h, labels, xs, ys, out):
                 r[5] = 1.0
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _vertex_gain(h_lo, h_c, h_hi, c_m):
+    """Height of the vertex above the largest sample h_c of three equally spaced samples (h_lo, h_c, h_hi).
+
+    ``c_m``: the second difference the patch's second moments give (``patch_peaks``). Where the three-point
+    second difference c = h_lo + h_hi - 2 h_c is at most ``PEAK_CONSISTENCY`` c_m, the three points lie on one
+    smooth surface: the three-point vertex, gain (h_hi - h_lo)^2 / (8 c). Beyond it they do not (a neighbour
+    beyond a profile edge: the rail's gauge face next to a gauge-corner contact lies ~10 mm lower, which made
+    the three-point gain ~1 mm): the parabola of second difference c_m through h_c and the higher neighbour
+    h_s, whose vertex lies u = 1/2 - (h_c - h_s) / c_m sample spacings from h_c towards h_s (clipped to
+    [-1/2, 1/2]: either side), gain c_m u^2 / 2."""
+    c = 2.0 * h_c - h_lo - h_hi
+    if c <= 0.0:
+        return 0.0
+    if c <= PEAK_CONSISTENCY * c_m:
+        return (h_hi - h_lo) ** 2 / (8.0 * c)
+    if c_m <= 0.0:
+        return 0.0
+    u = 0.5 - (h_c - max(h_lo, h_hi)) / c_m
+    if u < -0.5:
+        u = -0.5
+    return 0.5 * c_m * u * u
+
+
+#: ratio of a three-point second difference to the patch's second-moment one (``_vertex_gain``) above which
+#: the three samples are taken as not lying on one smooth surface. The two agree on a resolved paraboloid to
+#: the moments' discretisation (the moment about the largest sample exceeds the one about the vertex by at
+#: most e^2 / 4); a cliff beside a contact gives ratios of 10-100
+PEAK_CONSISTENCY = 2.0
+
+
 @numba.njit(cache=True, nogil=True)
 def patch_peaks(h, labels, xs, ys, dx, dy, stats, n, out):
     """Stage 5 for the n labels of ``patch_sums`` (``stats``): per label row [h_peak, A_overlap, B_overlap, -]
     in ``out``: the largest overlap refined between the grid points and the equivalent relative curvatures
-    of the overlap (module docstring)."""
+    of the overlap (module docstring).
+
+    The refinement along x and along y is the vertex of the parabola through the largest element and its
+    neighbours (``_vertex_gain``), checked against the paraboloid with the patch's second moments about the
+    largest element, h0 (1 - x^2/ax^2 - y^2/by^2) with var_x = ax^2 / 6: d2h/dx2 = -2 h0 / ax^2 =
+    -h0 / (3 var_x), a second difference of h0 dx^2 / (3 var_x). The moments about the largest element (not
+    the centroid) keep this right for a patch cut by a profile edge (half a paraboloid has the full one's
+    moment about its vertex)."""
     nx, ny = h.shape
     for k in range(n):
         out[k, 0] = -1.0  # largest element value, then its refinement
@@ -641,16 +679,28 @@ def patch_peaks(h, labels, xs, ys, dx, dy, stats, n, out):
         p = int(out[k, 3])
         i = p // ny
         j = p - i * ny
+        h0 = stats[k, 3]
         add = 0.0
-        if 0 < i < nx - 1 and h[i - 1, j] > -1.0 and h[i + 1, j] > -1.0:
-            c2 = 2.0 * h[i, j] - h[i - 1, j] - h[i + 1, j]
-            if c2 > 0.0:
-                add += (h[i + 1, j] - h[i - 1, j]) ** 2 / (8.0 * c2)
-        if 0 < j < ny - 1 and h[i, j - 1] > -1.0 and h[i, j + 1] > -1.0:
-            c2 = 2.0 * h[i, j] - h[i, j - 1] - h[i, j + 1]
-            if c2 > 0.0:
-                add += (h[i, j + 1] - h[i, j - 1]) ** 2 / (8.0 * c2)
-        peak = stats[k, 3] + add
+        ok_x = 0 < i < nx - 1 and h[i - 1, j] > -1.0 and h[i + 1, j] > -1.0
+        ok_y = 0 < j < ny - 1 and h[i, j - 1] > -1.0 and h[i, j + 1] > -1.0
+        if ok_x or ok_y:
+            # second moments about the largest element (a pass over this label's bounding rows is not
+            # cheaper: the field is a few hundred elements)
+            sx = 0.0
+            sy = 0.0
+            for ii in range(nx):
+                for jj in range(ny):
+                    if labels[ii, jj] == k + 1:
+                        hh = h[ii, jj]
+                        sx += hh * (xs[ii] - xs[i]) ** 2
+                        sy += hh * (ys[jj] - ys[j]) ** 2
+            if ok_x:
+                vpx = sx / stats[k, 0] + dx * dx / 12.0
+                add += _vertex_gain(h[i - 1, j], h[i, j], h[i + 1, j], h0 * dx * dx / (3.0 * vpx))
+            if ok_y:
+                vpy = sy / stats[k, 0] + dy * dy / 12.0
+                add += _vertex_gain(h[i, j - 1], h[i, j], h[i, j + 1], h0 * dy * dy / (3.0 * vpy))
+        peak = h0 + add
         vx = out[k, 1] / stats[k, 0] + dx * dx / 12.0
         vy = out[k, 2] / stats[k, 0] + dy * dy / 12.0
         out[k, 0] = peak
