@@ -30,10 +30,12 @@ from railcorr.contact import laws as LAWS
 from railcorr.contact.kpf import N_GRID_FIELDS
 from railcorr.contact.materials import Material
 from railcorr.contact.profiles import (
+    MM,
     S1002,
     SIDES,
     WheelsetGeometry,
     place_rails,
+    profile_eval_mm,
     rail_profiles_from_params,
     wheel_profile_from_params,
 )
@@ -512,15 +514,84 @@ def add_coupling(
     return cpl
 
 
-def static_settle(cpl: Coupling, track, q, qd, targets, iterations: int = 60, tol: float = 1e-4):
+def _regula_falsi(fun, x0, f0, step, xtol, expand: int = 8, iterations: int = 60):
+    """Root of a monotonic scalar function ``fun(x) -> (value, done)`` from ``x0`` (value ``f0``): bracketed
+    by steps ``step``, ``2 step``, ... until the value changes sign, then refined by the Illinois variant of
+    regula falsi (the retained end's value halved each time it is kept; Dowell & Jarratt 1971) with a
+    bisection step whenever the bracket did not halve in two steps. Stops at the first ``done``, when the
+    bracket is narrower than ``xtol`` (the function jumps across zero) or after ``iterations`` refinements.
+    Returns (x with the smallest |value| of the bracket's ends, that value, whether x is the last point
+    evaluated); without a sign change within ``expand`` steps the start (x0, f0, False)."""
+    start = (x0, f0, False)
+    x1, f1 = x0, f0
+    for _ in range(expand):
+        x1 = x0 + step
+        f1, done = fun(x1)
+        if done:
+            return x1, f1, True
+        if (f1 > 0) != (f0 > 0):
+            break
+        x0, f0, step = x1, f1, 2.0 * step
+    else:
+        return start
+    v0 = f0  # the value at x0 (f0 is the Illinois-weighted one)
+    width = [abs(x1 - x0)] * 2
+    for _ in range(iterations):
+        if abs(x1 - x0) > 0.5 * width[-2]:
+            x2 = 0.5 * (x0 + x1)
+        else:
+            x2 = x1 - f1 * (x1 - x0) / (f1 - f0)
+        f2, done = fun(x2)
+        if done:
+            return x2, f2, True
+        if (f2 > 0) != (f1 > 0):
+            x0, f0, v0 = x1, f1, f1
+        else:
+            f0 *= 0.5
+        x1, f1 = x2, f2
+        width.append(abs(x1 - x0))
+        if width[-1] < xtol:
+            break
+    if abs(v0) < abs(f1):
+        return x0, v0, False
+    return x1, f1, True
+
+
+def static_settle(cpl: Coupling, track, q, qd, targets, iterations: int = 30, tol: float = 1e-4):
     """Quasi-static start (exudyn-findings 4.9): wheelset heights and rolls and track modal coordinates such
     that the wheels carry ``targets`` [N] (vertical load per wheel, array (n_wheelsets, 2) [low, high], or per
     wheelset (n_wheelsets,) split evenly) and the track is in static equilibrium under them (q_track =
-    Q / omega^2, each rail's block scaled to its target load: the rails are uncoupled). ``q, qd``: element
+    Q / omega^2; Q of the target loads at the contact patches: the contact is stiffer than the track, so a
+    fixed point on the track coordinates under the contact forces diverges). ``q, qd``: element
     coordinates (q is copied). Returns (q, dz per wheelset [m], vertical contact force per wheel [N] at the
-    returned q). Secant iteration per wheel (height of the wheel = wheelset height +- roll * taping half); it
-    stops after ``iterations`` without an error where it does not converge (a wheel in two-point contact):
-    compare the returned forces with ``targets``."""
+    returned q).
+
+    Inner, at a fixed track: the height of each wheel (wheelset height +- roll * taping half; dz > 0 lifts
+    it) is a root of F(dz) - target, F the wheel's vertical contact load (its patches' N cos(contact
+    angle)), falling in dz, with kinks where a patch (dis)appears and, at a flange, a slope that grows by
+    orders of magnitude within 0.3 mm (the contact runs down the flange root: 77 kN to 700 kN). Each wheel
+    in turn (Gauss-Seidel: a wheelset's roll couples its two wheels, ~5 % of a wheel's stiffness) is
+    solved by :func:`_regula_falsi` on (F / target)^(2/3) - 1 (linear in the approach for Hertz's
+    F ~ delta^(3/2)), to ``tol`` * target.
+
+    Outer: the track pre-load is the target vertical load of each wheel, split over its patches by their
+    vertical loads, at the patch positions, and the lateral load ``ratio`` * target (the patches' normal
+    forces' lateral components, Fv tan(angle)), at the kernel's force points (head profile height). At a
+    flange the lateral load moves the rail by mm (5.2 mm for the leading high wheel on the 120 m curve),
+    much more than the contact's own travel: re-placing the pre-load from each iterate's contact cycles
+    (the flange contact pushes the rail away, the tread contact then lets it back; a fixed point on heights
+    and pre-load ended at -62 % / +24 % / 40x of that wheel's load). So each wheel's ``ratio`` is solved as
+    the root of (ratio of the converged contact at the track placed with it) - ratio, falling in ratio, by
+    :func:`_regula_falsi` to 1e-3 (the lateral load to 1e-3 of the vertical, ~60 N, a few um of rail
+    displacement); each trial places the track and solves the heights until the patches' positions and
+    shares repeat (the vertical load's position rolls the rail: a pre-load from the previous trial's
+    patches makes the ratio jump between a flange-only and a two-point contact). The creep forces of the
+    rolling wheelsets are not in the pre-load (at the start they act on the track in the dynamics).
+
+    Stops when the ratios are converged, or after ``iterations`` outer sweeps without an error (compare
+    the returned forces with ``targets``); the returned state has the heights solved at the returned
+    track. Every evaluation scans the whole rail band (the element's partial scans follow the previous
+    window, which a settle step outruns); the element's wheel state is that of the returned q."""
     q = np.array(q, dtype=float)
     o_r = sorted(set(int(v) for v in cpl.data.wheels.rigid_offset))
     nws = len(o_r)
@@ -529,71 +600,162 @@ def static_settle(cpl: Coupling, track, q, qd, targets, iterations: int = 60, to
         targets = np.repeat(targets[:, None] / 2.0, 2, axis=1)
     if targets.shape != (nws, 2) or not np.all(np.isfinite(targets)) or np.any(targets <= 0):
         raise CouplingError(f"static_settle: targets must be positive forces [N] of shape ({nws}, 2) or ({nws},)")
+    if int(iterations) != iterations or iterations < 1:
+        raise CouplingError(f"static_settle: iterations must be a positive integer, got {iterations!r}")
+    if not (np.isfinite(tol) and 0.0 < tol < 0.1):
+        raise CouplingError(f"static_settle: tol must lie in (0, 0.1) (relative load error), got {tol!r}")
+    lateral_tol = 1e-3
     o_t = int(cpl.data.track.rail_offset[RAIL_INDEX["low"]]) - track.modal_slice("low").start
     omega2 = track.omega**2
     half = float(cpl.data.wheels.centre[RAIL_INDEX["high"], 2])  # taping half (high wheel's body z)
     z0 = np.array([[q[o + 2], q[o + 3]] for o in o_r])
     dzw = np.zeros((nws, 2))  # height change of each wheel [low, high]
-    prev = [[None, None] for _ in range(nws)]
-    k_est = 1.5e8
-    Fw = np.zeros((nws, 2))
+    # vertical stiffness of a wheel on its rail [N/m] for the first step (tread contact in series with the
+    # track), then per wheel the slope of its last two evaluations; a wheel without a sign change of
+    # its load error within 8 doubled steps (25 mm down from no contact: off the flexible track section)
+    # keeps its height
+    slope = np.full((nws, 2), 1.5e8)
 
-    def wheel_forces(rec):
+    def loads():
+        """Vertical load per wheel [N] and the record at the current heights (full lateral scan)."""
+        for i, o in enumerate(o_r):
+            q[o + 2] = z0[i, 0] + 0.5 * (dzw[i, 0] + dzw[i, 1])
+            q[o + 3] = z0[i, 1] + (dzw[i, 1] - dzw[i, 0]) / (2.0 * half)
+        cpl.wheel_state[:, 4:6] = -1.0
+        _, rec = cpl.evaluate(q, qd)
         F = np.zeros((nws, 2))
         for r, (iw, side, _patch) in enumerate(cpl.slots):
             F[iw, RAIL_INDEX[side]] += rec[r, CR.INDEX["normal_force"]] * np.cos(rec[r, CR.INDEX["contact_angle"]])
-        return F
+        return F, rec
 
-    for _ in range(iterations):
-        f, rec = cpl.evaluate(q, qd)
-        # track in static equilibrium under the TARGET wheel loads at the current contact points (a fixed
-        # point on the track coordinates alone diverges: the contact is stiffer than the track)
-        Q = np.zeros(track.n_modes)
-        for r, (iw, side, patch) in enumerate(cpl.slots):
-            w = 2 * iw + RAIL_INDEX[side]
+    def patches(rec):
+        """Per wheel [(x, y and z of the contact point on the rail head profile, share of the wheel's
+        vertical load, lateral/vertical ratio of the normal force on the rail)] of its load-carrying patches
+        in ``rec`` (the kernel's force point); the top of the head under the wheel centre (share 1, ratio 0)
+        where it has none."""
+        out = [[[], []] for _ in range(nws)]
+        wheel_v = np.zeros((nws, 2))
+        for r, (iw, side, _patch) in enumerate(cpl.slots):
+            N = max(rec[r, CR.INDEX["normal_force"]], 0.0)
+            wheel_v[iw, RAIL_INDEX[side]] += N * np.cos(rec[r, CR.INDEX["contact_angle"]])
+        for r, (iw, side, _patch) in enumerate(cpl.slots):
             N = rec[r, CR.INDEX["normal_force"]]
-            wheel_n = sum(
-                rec[r2, CR.INDEX["normal_force"]] for r2, sl2 in enumerate(cpl.slots) if sl2[0] == iw and sl2[1] == side
-            )
-            if wheel_n > 0 and N > 0:
-                share = N / wheel_n
-                x_c, y_r = rec[r, CR.INDEX["contact_x"]], rec[r, CR.INDEX["contact_y_rail"]]
+            j = RAIL_INDEX[side]
+            if N > 0 and wheel_v[iw, j] > 0:
                 ang = rec[r, CR.INDEX["contact_angle"]]
-            elif patch == 0 and wheel_n <= 0:
-                share, x_c, y_r, ang = 1.0, float(cpl.wheel_state[w, 1]), 0.0, 0.0
-            else:
-                continue
-            if not (0.0 <= x_c <= track.params.length):
-                continue
-            Fv = targets[iw, RAIL_INDEX[side]] * share
-            sgn = 1.0 if side == "high" else -1.0
-            Fl = Fv * (-sgn * np.sin(ang)) / max(np.cos(ang), 0.2)
-            track.modal_force(x_c, side, -Fl, -Fv, 0.0, y_r, 0.0, out=Q)
-        q[o_t : o_t + track.n_modes] = Q / omega2
-        f, rec = cpl.evaluate(q, qd)
-        Fw = wheel_forces(rec)
-        err = Fw - targets
-        if np.all(np.abs(err) < tol * targets):
-            break
-        for i in range(nws):
+                sgn = 1.0 if side == "high" else -1.0
+                share = N * np.cos(ang) / wheel_v[iw, j]
+                lat = sgn * np.sin(ang) / max(np.cos(ang), 0.2)
+                y_r = rec[r, CR.INDEX["contact_y_rail"]]
+                rp = cpl.data.rail_profiles[j]
+                z_r = profile_eval_mm(y_r / MM, rp.breaks, rp.kinds, rp.coefs, rp.circles)[0] * MM
+                out[iw][j].append((rec[r, CR.INDEX["contact_x"]], y_r, z_r, share, lat))
+        for iw in range(nws):
             for j in range(2):
-                k = k_est
-                pv = prev[i][j]
-                if pv is not None and abs(dzw[i, j] - pv[0]) > 1e-12 and err[i, j] != pv[1]:
-                    k = -(err[i, j] - pv[1]) / (dzw[i, j] - pv[0])
-                    if not np.isfinite(k) or k <= 0:
-                        k = k_est
-                prev[i][j] = (dzw[i, j], err[i, j])
-                step = err[i, j] / k if Fw[i, j] > 0 else -2e-4
-                dzw[i, j] += float(np.clip(step, -5e-4, 5e-4))
-            o = o_r[i]
-            q[o + 2] = z0[i, 0] + 0.5 * (dzw[i, 0] + dzw[i, 1])
-            q[o + 3] = z0[i, 1] + (dzw[i, 1] - dzw[i, 0]) / (2.0 * half)
-    else:
-        # not converged: q moved after the last evaluation, so the loads of the returned state are measured
-        # once more, the element's shared wheel state put back (the run starts from the same state as before)
-        saved = cpl.wheel_state.copy()
-        _, rec = cpl.evaluate(q, qd)
-        Fw = wheel_forces(rec)
-        cpl.wheel_state[...] = saved
-    return q, 0.5 * (dzw[:, 0] + dzw[:, 1]), Fw
+                if not out[iw][j]:
+                    out[iw][j].append((float(cpl.wheel_state[2 * iw + j, 1]), 0.0, 0.0, 1.0, 0.0))
+        return out
+
+    def own_ratio(pt):
+        """Lateral load on the rail per vertical load of each wheel's patches ``pt`` (sum of share * ratio)."""
+        return np.array([[sum(p[3] * p[4] for p in pt[iw][j]) for j in range(2)] for iw in range(nws)])
+
+    def same_patches(a, b):
+        return all(
+            len(a[iw][j]) == len(b[iw][j])
+            and all(
+                abs(pa[1] - pb[1]) <= 1e-6 and abs(pa[3] - pb[3]) <= 0.1 * lateral_tol
+                for pa, pb in zip(a[iw][j], b[iw][j], strict=True)
+            )
+            for iw in range(nws)
+            for j in range(2)
+        ) and np.all(np.abs(own_ratio(a) - own_ratio(b)) <= 0.1 * lateral_tol)
+
+    def place_track(pt, ratio):
+        Q = np.zeros(track.n_modes)
+        own = own_ratio(pt)
+        for iw in range(nws):
+            for j, side in enumerate(SIDES):
+                for x_c, y_r, z_r, share, lat in pt[iw][j]:
+                    if not (0.0 <= x_c <= track.params.length):
+                        continue
+                    w_lat = share * lat / own[iw, j] if abs(own[iw, j]) > 1e-12 else share
+                    Fl, Fv = targets[iw, j] * ratio[iw, j] * w_lat, targets[iw, j] * share
+                    track.modal_force(x_c, side, Fl, -Fv, 0.0, y_r, z_r, out=Q)  # forces ON the rail
+        q[o_t : o_t + track.n_modes] = Q / omega2
+
+    def phi(F, i, j):
+        return (max(F[i, j], 0.0) / targets[i, j]) ** (2.0 / 3.0) - 1.0
+
+    def solve_heights():
+        """Every wheel's height at the current track (Gauss-Seidel sweeps); loads and record at q."""
+        F, rec = loads()
+        for _sweep in range(20):
+            if np.all(np.abs(F - targets) <= tol * targets):
+                break
+            for i in range(nws):
+                for j in range(2):
+                    if abs(F[i, j] - targets[i, j]) <= tol * targets[i, j]:
+                        continue
+                    last = {}
+
+                    def g(d, i=i, j=j, last=last):
+                        Fp = last["F"][i, j] if last else None
+                        dp = dzw[i, j]
+                        dzw[i, j] = d
+                        last["F"], last["rec"] = loads()
+                        Fn = last["F"][i, j]
+                        if Fp is not None and d != dp and Fn != Fp:
+                            slope[i, j] = max(abs(Fn - Fp) / abs(d - dp), 1e6)
+                        return phi(last["F"], i, j), abs(Fn - targets[i, j]) <= tol * targets[i, j]
+
+                    last["F"] = F
+                    err = F[i, j] - targets[i, j]
+                    step = err / slope[i, j] if F[i, j] > 0 else -1e-4  # err > 0: too much load, lift
+                    step = float(np.copysign(min(max(abs(step), 1e-7), 2e-4), step))
+                    x, _, is_last = _regula_falsi(g, dzw[i, j], phi(F, i, j), step, 1e-11)
+                    if not is_last:
+                        g(x)
+                    F, rec = last["F"], last["rec"]
+        return F, rec
+
+    ratio = np.zeros((nws, 2))
+    F, rec = loads()
+    pt = patches(rec)
+    ratio[...] = own_ratio(pt)
+
+    def settle_at(t=None, iw=0, j=0):
+        """Track placed with the ratios (wheel (iw, j)'s set to t) and heights solved, repeated until the
+        patches repeat; returns (ratio residuals of all wheels, loads, record)."""
+        nonlocal pt
+        if t is not None:
+            ratio[iw, j] = t
+        for _rep in range(10):
+            place_track(pt, ratio)
+            F, rec = solve_heights()
+            new = patches(rec)
+            done = same_patches(new, pt)
+            pt = new
+            if done:
+                break
+        return own_ratio(pt) - ratio, F, rec
+
+    for _ in range(int(iterations)):
+        res, F, rec = settle_at()
+        if np.all(np.abs(res) <= lateral_tol):
+            break
+        for iw in range(nws):
+            for j in range(2):
+                if abs(res[iw, j]) <= lateral_tol:
+                    continue
+
+                def hfun(t, iw=iw, j=j):
+                    r = settle_at(t, iw, j)[0]
+                    return r[iw, j], abs(r[iw, j]) <= lateral_tol
+
+                x, _, is_last = _regula_falsi(hfun, ratio[iw, j], res[iw, j], res[iw, j], 1e-9)
+                if not is_last:
+                    hfun(x)
+                res = own_ratio(pt) - ratio
+    F, _ = loads()  # at the returned q (the last solve may have been a trial's)
+    return q, 0.5 * (dzw[:, 0] + dzw[:, 1]), F

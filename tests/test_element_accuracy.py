@@ -6,9 +6,10 @@ before issue 12 (main at ef54648: RK44 at 1e-5 s); ``benchmarks/reference_passag
 
 The criterion is the issue's: contact forces' RMS difference <= 1 % of the mean normal force, here per wheel
 (the forces of a wheel's tread and flange slots summed) and with the same in-contact pattern. It holds after
-the start transient: the run starts from a static settle of the leading wheelset's two-point (tread +
-flange) contact on the high rail that does not converge in its iterations and lands elsewhere for any
-round-off-level change of the model, and that difference decays with the vehicle's lateral dynamics
+the start transient: the reference run started from a static settle of the leading wheelset's two-point
+(tread + flange) contact on the high rail that did not converge in its iterations and landed elsewhere for
+any round-off-level change of the model (the settle converges since; the reference's start is still that one), and
+that difference decays with the vehicle's lateral dynamics
 (measured 2026-12-17: leading high wheel normal force 2.5 % from 10 ms on, 0.7 % from 0.1 s on, 0.016 %
 from 0.2 s on; at the element's time step 1e-5 s the same to 0.3 % points, so it is not the time step).
 The comparison starts at 0.2 s (1.39 m at 25 km/h), inside the studies' 1.6 m run-in, which the wear

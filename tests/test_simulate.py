@@ -105,8 +105,8 @@ def test_curve_run(tmp_path):
     path = simulate("stockholm-c20", out=tmp_path / "curve.nc", length=0.2, progress=False)
     ds = open_run(path).dataset
     assert ds.attrs["complete"] == 1 and np.all(np.isfinite(ds.normal_force.values))
-    # on the curve the start's wheel-load error is stored, whether or not the settle converged (two-point
-    # contact of the leading high wheel); it is that of the first recorded step
+    # on the curve the start's wheel-load error is stored (the settle's convergence there, the leading high
+    # wheel in flange contact: tests/test_static_settle.py); it is that of the first recorded step
     Q = np.array(eval(ds.attrs["static_wheel_loads"])).reshape(2, 2)
     err = np.array(eval(ds.attrs["static_settle_load_error"])).reshape(2, 2)
     np.testing.assert_allclose(_wheel_loads(ds)[:, :, 0] / Q - 1.0, err, atol=1e-6)

@@ -376,9 +376,10 @@ def build_model(
     )
     loads = bh.static_wheel_loads  # [wheelset, (y<0 = low, y>0 = high)]
     qs, dz, Fz = CP.static_settle(cpl, track, q0, qd0, loads)
-    # the settle's secant iteration need not converge where a wheel has two contacts (tread + flange: the
-    # load-height curve has a kink); the run then starts off equilibrium by this much, a start transient
-    # that the studies' run-in absorbs (tests/test_element_accuracy.py): stored, not silent
+    # the settle stops at 1e-4 of each wheel's load (also in the leading high wheel's flange contact on the
+    # curve, tests/test_static_settle.py); should a wheel's iteration end off equilibrium (a load that jumps
+    # across its target), the run starts off by this much, a start transient that the studies' run-in
+    # absorbs (tests/test_element_accuracy.py): stored, not silent
     settle_error = np.asarray(Fz, float) / np.asarray(loads, float).reshape(np.shape(Fz)) - 1.0
     off = 0
     for n in cpl.node_numbers:

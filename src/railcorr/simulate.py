@@ -26,10 +26,11 @@ Set-up
   is moved rigidly onto the alignment at the start (positions, orientations, velocities; body-frame angular
   velocities kept).
 * Start: quasi-static (``coupling.static_settle``): wheelset heights/rolls and track modal coordinates such
-  that the wheels carry the static wheel loads of ``models.bogie``. Where a wheel has two contacts (the
-  leading wheelset's tread and flange on the high rail) its iteration may end off equilibrium: the run's
-  attribute ``static_settle_load_error`` holds each wheel's relative load error, printed when above 1e-3;
-  the start transient it causes is over within ~0.2 s, inside the studies' run-in.
+  that the wheels carry the static wheel loads of ``models.bogie`` (to 1e-4, the leading wheelset's flange
+  contact on the high rail included) and the track is in static equilibrium under them (the creep forces
+  of the rolling start aside). The run's attribute ``static_settle_load_error`` holds each wheel's relative
+  load error, printed when above 1e-3 (a wheel whose iteration ended off equilibrium); the vehicle's own
+  start transient (its lateral dynamics into the curve) is over within ~0.2 s, inside the studies' run-in.
 * Recording: every ``record_every`` steps the contact record of the accepted state (RK44: the next step's
   first force evaluation, which is at that state; other solvers: a re-evaluation in the PostStep function) is
   appended the contact outputs (what the wear post-process and the plots read)
