@@ -47,8 +47,8 @@ law. Measured (``benchmarks/bench_contact_laws.py``, the 2-wheelset bogie's star
 contacts, 2-core machine at load ~7): the built-in element ~460 us per call; a plain Python tangential law
 adds ~45-60 us per contact and element call (a Python law calling the compiled FASTSIM: +62 us, Polach's law
 as plain Python maths: +55 us; both laws in Python: +43 us, within the noise of that machine), i.e. ~1.5-1.7x
-the element's cost, about +1 ms per RK44 step (4 element calls) or +9 s per simulated metre at 2e-5 s and
-25 km/h.
+the element's cost, about +1 ms per RK44 step (4 element calls) or +7 s per simulated metre at 2e-5 s and
+25 km/h (+3.6 s at the default 4e-5 s).
 
 Built-in laws
 -------------

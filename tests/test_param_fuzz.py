@@ -92,16 +92,16 @@ def test_estimates_of_the_default_set_against_independent_counts():
     est = RE.estimate(p.to_dict(values_only=True))
     # rail surface: 42 m / 1 mm = 42000 elements along, 72 mm / 1.5 mm = 48 across, 8-node serendipity
     assert est.get("rail_surface_nodes") == 42000 * (3 * 48 + 2) + 2 * 48 + 1
-    # 14 m at 25 km/h with dt = 2e-5 s
-    assert est.get("time_steps") == pytest.approx(14.0 / (25 / 3.6) / 2e-5, rel=1e-6)
+    # 14 m at 25 km/h with dt = 4e-5 s
+    assert est.get("time_steps") == pytest.approx(14.0 / (25 / 3.6) / 4e-5, rel=1e-6)
     # the built models: track DOFs, kept modes (247 per rail, cache of the default track), output per step
     from railcorr.models.track_fe import assemble_rail
     from railcorr.models.track_params import TrackParameters
 
     assert est.get("track_dofs") == assemble_rail(TrackParameters.from_params(p), +1).n_free
     assert est.get("track_modes") == pytest.approx(2 * 247, rel=0.1)
-    # per step: 8 slots x 38 fields (float32, 4 float64) + time; the states (247 modes per rail) every 1 ms = 50 steps
-    per_step = 8 * (34 * 4 + 4 * 8) + 8 + 8 * (24 + 44 + 12 + 2 * 247 * 2 + 32 + 1) / 50
+    # per step: 8 slots x 38 fields (float32, 4 float64) + time; the states (247 modes per rail) every 1 ms = 25 steps
+    per_step = 8 * (34 * 4 + 4 * 8) + 8 + 8 * (24 + 44 + 12 + 2 * 247 * 2 + 32 + 1) / 25
     assert est.get("output_bytes") / est.get("time_steps") == pytest.approx(1.05 * per_step, rel=0.1)
     assert est.get("peak_memory_bytes") >= est.get("output_bytes")  # the post-process reads the run
 
@@ -114,7 +114,8 @@ def test_stated_limits_reject_with_the_key(monkeypatch):
         params.load("stockholm-c20")
     assert "RAILCORR_MEMORY_LIMIT" in str(info.value) and "vehicle.wheelset.axle_length" in str(info.value)
     monkeypatch.delenv("RAILCORR_MEMORY_LIMIT")
-    monkeypatch.setenv("RAILCORR_OUTPUT_LIMIT", "100M")
+    # 10 m at 25 km/h and 4e-5 s: 36000 steps of ~1.8 kB (the estimate above), ~64 MB
+    monkeypatch.setenv("RAILCORR_OUTPUT_LIMIT", "40M")
     with pytest.raises(params.ParameterError) as info:
         params.load("stockholm-c20", overrides={"curve.studied_length": 10.0})
     assert info.value.errors[0].startswith("curve.studied_length:") and "RAILCORR_OUTPUT_LIMIT" in info.value.errors[0]

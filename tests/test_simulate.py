@@ -55,7 +55,8 @@ def test_straight_run_static_equilibrium_and_schema(tmp_path):
         assert name in ds
     Q = np.array(eval(ds.attrs["static_wheel_loads"])).reshape(2, 2)
     loads = _wheel_loads(ds)  # (wheelset, side, time)
-    assert np.max(np.abs(loads[:, :, :50] / Q[:, :, None] - 1.0)) < 0.01
+    n_1ms = int(round(1e-3 / float(ds.attrs["time_step"])))  # the first millisecond of the start
+    assert np.max(np.abs(loads[:, :, :n_1ms] / Q[:, :, None] - 1.0)) < 0.01
     # the quasi-static start: on straight track every wheel has one contact and the settle converges to its
     # tolerance (1e-4 of the load); the stored error is that of the first recorded step (the settled state),
     # to the float32 storage of the forces (~1e-7)
@@ -69,7 +70,7 @@ def test_straight_run_static_equilibrium_and_schema(tmp_path):
     p = load("stockholm-c20")
     q_nom = p.vehicle.axle_load * p.operation.gravity / 2
     np.testing.assert_allclose(Q.sum(axis=1), 2 * q_nom, rtol=2e-3)
-    np.testing.assert_allclose(loads[:, :, :50].mean(axis=2), q_nom, rtol=0.012)
+    np.testing.assert_allclose(loads[:, :, :n_1ms].mean(axis=2), q_nom, rtol=0.012)
     assert ds.sizes["time"] == pytest.approx(0.03 / ds.attrs["speed"] / ds.attrs["time_step"], abs=2)
 
 
@@ -262,10 +263,10 @@ def test_states_at_an_interval_and_resume_from_the_last_state(tmp_path, monkeypa
     outputs as the uninterrupted run (the RK44 step only depends on the state; the resumed run's step
     differs from the original by rounding, so values agree to the storage precision, not bit for bit)."""
 
-    kw = dict(irregularity="none", length=0.04, curve=False, progress=False, state_interval=1e-4, chunk_steps=50)
+    kw = dict(irregularity="none", length=0.08, curve=False, progress=False, state_interval=2e-4, chunk_steps=50)
     full = open_run(simulate("stockholm-c20", out=tmp_path / "full.nc", **kw)).dataset
     n, every = full.sizes["time"], int(full.attrs["state_every"])
-    assert every == round(1e-4 / full.attrs["time_step"])
+    assert every == round(2e-4 / full.attrs["time_step"])
     assert full.sizes["state_time"] == n // every
     np.testing.assert_allclose(full["state_time"].values, full["time"].values[every - 1 :: every])
 
@@ -294,7 +295,7 @@ def test_resume_of_a_run_stopped_before_its_first_state_starts_again(tmp_path, m
     it again from t = 0 in the same file (it used to fail with 'RunWriter: ... exists'), and the result is
     the uninterrupted run's (the same steps from the same initial state, bit for bit)."""
 
-    kw = dict(irregularity="none", length=0.005, curve=False, progress=False, state_interval=1e-3, chunk_steps=10)
+    kw = dict(irregularity="none", length=0.01, curve=False, progress=False, state_interval=1e-3, chunk_steps=10)
     full = open_run(simulate("stockholm-c20", out=tmp_path / "full.nc", **kw)).dataset
     _run_interrupted_after(20, tmp_path / "cut.nc", kw, monkeypatch)
     cut = open_run(tmp_path / "cut.nc").dataset
