@@ -508,3 +508,21 @@ def test_schema_declares_a_unit_for_every_numeric_leaf():
 
     rows = list(walk(ParameterSet))
     assert rows and all(unit for _, unit in rows), [path for path, unit in rows if not unit]
+
+
+def test_the_explicit_step_limit_of_the_creep_damping_follows_the_speed():
+    """RK44's admissible step under the creep damping c = G a b C22 / V grows in proportion to the speed
+    (consistency.CREEP_STEP_PER_SPEED, measured: 4e-5 s at 10 km/h): the default step passes at 10 km/h and
+    above, is rejected at 5 km/h naming numerics.time_step with the bound of half the 10 km/h step, and a step
+    within that bound, or an integrator that chooses its own step, passes."""
+    from railcorr.params.consistency import CREEP_STEP_PER_SPEED
+
+    base = params.load("stockholm-c20")
+    assert base.numerics.time_step <= CREEP_STEP_PER_SPEED * base.operation.speed
+    params.load("stockholm-c20", overrides={"operation.speed": 10.0 / 3.6})
+    with pytest.raises(params.ParameterError) as info:
+        params.load("stockholm-c20", overrides={"operation.speed": 5.0 / 3.6})
+    (msg,) = info.value.errors
+    assert msg.startswith("numerics.time_step: 4e-05 is outside the allowed range (0, 2e-05]")
+    params.load("stockholm-c20", overrides={"operation.speed": 5.0 / 3.6, "numerics.time_step": 2e-5})
+    params.load("stockholm-c20", overrides={"operation.speed": 5.0 / 3.6, "numerics.integrator": "DOPRI5"})

@@ -173,6 +173,38 @@ def _time_step_samples_surface(v):
     return []
 
 
+#: [s^2/m] the explicit step per metre per second of rolling speed that the creep damping allows: the
+#: linear creep force acts like a damper c = G a b C_ii / V between wheel and rail (Kalker's linear theory,
+#: creep force = c x sliding velocity), and an explicit step is stable and accurate only while h c / m of the
+#: lightest coupled (track) mode stays bounded, so the admissible step grows with V. Measured on 1 m passages of
+#: stockholm-c20 on the curve (per wheel, from 0.2 s, RMS difference to a 1e-5 s run in % of the mean normal
+#: force): 10 km/h at 4e-5 s: 0.07-0.14 %; 5 km/h at 4e-5 s: 0.53-2.8 %, at 2e-5 s: 0.04-1.2 %. The ratio of
+#: the step that holds at 10 km/h to that speed: 4e-5 s / 2.78 m/s
+CREEP_STEP_PER_SPEED = 4.0e-5 / (10.0 / 3.6)
+
+
+def _time_step_within_creep_damping_limit(v):
+    dt, speed, integrator = v("numerics.time_step"), v("operation.speed"), v("numerics.integrator")
+    if integrator != "RK44":
+        return []  # the adaptive and implicit integrators choose or do not need this bound
+    limit = CREEP_STEP_PER_SPEED * speed
+    if dt > limit:
+        return [
+            _outside(
+                "numerics.time_step",
+                dt,
+                0.0,
+                limit,
+                True,
+                False,
+                f"RK44's step under the creep damping G a b C22 / V grows with the speed: at most "
+                f"{fmt(CREEP_STEP_PER_SPEED)} s^2/m x operation.speed = {fmt(speed)} m/s "
+                "(measured: 4e-5 s holds at 10 km/h within 0.14 % of the forces of a 1e-5 s run, not at 5 km/h)",
+            )
+        ]
+    return []
+
+
 def _lowpass_below_nyquist(v):
     fc, dt = v("wear.lowpass_frequency"), v("numerics.time_step")
     nyquist = 0.5 / dt
@@ -488,6 +520,9 @@ def _time_step_resolves_highest_mode(v):
     return []
 
 
+#: the keys whose (validated) text the rules may read; every other key is a number
+TEXT_KEYS = frozenset({"numerics.integrator"})
+
 RULES: list[Rule] = [
     _contact_grid_not_finer_than_mesh,
     _surface_band_wider_than_elements,
@@ -497,6 +532,7 @@ RULES: list[Rule] = [
     _longest_wavelength_fits_study,
     _wavelengths_resolved_by_mesh,
     _time_step_samples_surface,
+    _time_step_within_creep_damping_limit,
     _lowpass_below_nyquist,
     _cant_below_gauge,
     _centroid_inside_rail,
@@ -522,6 +558,8 @@ def check(values: dict[str, Any], invalid: set[str]) -> list[str]:
             if not isinstance(node, dict) or part not in node:
                 raise _Unavailable(path)
             node = node[part]
+        if path in TEXT_KEYS and isinstance(node, str):
+            return node
         if isinstance(node, bool) or not isinstance(node, (int, float)):
             raise _Unavailable(path)
         return node
