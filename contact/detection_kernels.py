@@ -683,26 +683,19 @@ def patch_peaks(h, labels, xs, ys, dx, dy, stats, n, out):
         add = 0.0
         ok_x = 0 < i < nx - 1 and h[i - 1, j] > -1.0 and h[i + 1, j] > -1.0
         ok_y = 0 < j < ny - 1 and h[i, j - 1] > -1.0 and h[i, j + 1] > -1.0
-        if ok_x or ok_y:
-            # second moments about the largest element (a pass over this label's bounding rows is not
-            # cheaper: the field is a few hundred elements)
-            sx = 0.0
-            sy = 0.0
-            for ii in range(nx):
-                for jj in range(ny):
-                    if labels[ii, jj] == k + 1:
-                        hh = h[ii, jj]
-                        sx += hh * (xs[ii] - xs[i]) ** 2
-                        sy += hh * (ys[jj] - ys[j]) ** 2
-            if ok_x:
-                vpx = sx / stats[k, 0] + dx * dx / 12.0
-                add += _vertex_gain(h[i - 1, j], h[i, j], h[i + 1, j], h0 * dx * dx / (3.0 * vpx))
-            if ok_y:
-                vpy = sy / stats[k, 0] + dy * dy / 12.0
-                add += _vertex_gain(h[i, j - 1], h[i, j], h[i, j + 1], h0 * dy * dy / (3.0 * vpy))
-        peak = h0 + add
         vx = out[k, 1] / stats[k, 0] + dx * dx / 12.0
         vy = out[k, 2] / stats[k, 0] + dy * dy / 12.0
+        # second moments about the largest element from those about the centroid (parallel axes:
+        # sum h (x - xp)^2 = sum h (x - xc)^2 + (xc - xp)^2 sum h), no second pass over the field
+        xc = stats[k, 1] / stats[k, 0]
+        yc = stats[k, 2] / stats[k, 0]
+        if ok_x:
+            vpx = vx + (xc - xs[i]) ** 2
+            add += _vertex_gain(h[i - 1, j], h[i, j], h[i + 1, j], h0 * dx * dx / (3.0 * vpx))
+        if ok_y:
+            vpy = vy + (yc - ys[j]) ** 2
+            add += _vertex_gain(h[i, j - 1], h[i, j], h[i, j + 1], h0 * dy * dy / (3.0 * vpy))
+        peak = h0 + add
         out[k, 0] = peak
         out[k, 1] = peak / (6.0 * vx)
         out[k, 2] = peak / (6.0 * vy)

@@ -32,6 +32,13 @@ def _outside(path: str, value: float, lo: float, hi: float, lo_open: bool, hi_op
     return f"{path}: {fmt(value)} is outside the allowed range {range_text(lo, hi, lo_open, hi_open)} ({why})"
 
 
+def _time_step_at_most(dt, limit, why):
+    """The error list of a time-step bound numerics.time_step <= ``limit`` (empty when it holds)."""
+    if dt > limit:
+        return [_outside("numerics.time_step", dt, 0.0, limit, True, False, why)]
+    return []
+
+
 def _contact_grid_not_finer_than_mesh(v):
     c, h = v("numerics.contact_element_size"), v("numerics.rail_element_length")
     if c < h:
@@ -156,21 +163,12 @@ def _wavelengths_resolved_by_mesh(v):
 
 def _time_step_samples_surface(v):
     dt, speed, h = v("numerics.time_step"), v("operation.speed"), v("numerics.rail_element_length")
-    limit = h / speed
-    if dt > limit:
-        return [
-            _outside(
-                "numerics.time_step",
-                dt,
-                0.0,
-                limit,
-                True,
-                False,
-                f"the wheel must not pass more than one rail element (numerics.rail_element_length = "
-                f"{fmt(h)} m) per step at operation.speed = {fmt(speed)} m/s",
-            )
-        ]
-    return []
+    return _time_step_at_most(
+        dt,
+        h / speed,
+        f"the wheel must not pass more than one rail element (numerics.rail_element_length = "
+        f"{fmt(h)} m) per step at operation.speed = {fmt(speed)} m/s",
+    )
 
 
 #: [s^2/m] the explicit step per metre per second of rolling speed that the creep damping allows: the
@@ -187,22 +185,13 @@ def _time_step_within_creep_damping_limit(v):
     dt, speed, integrator = v("numerics.time_step"), v("operation.speed"), v("numerics.integrator")
     if integrator != "RK44":
         return []  # the adaptive and implicit integrators choose or do not need this bound
-    limit = CREEP_STEP_PER_SPEED * speed
-    if dt > limit:
-        return [
-            _outside(
-                "numerics.time_step",
-                dt,
-                0.0,
-                limit,
-                True,
-                False,
-                f"RK44's step under the creep damping G a b C22 / V grows with the speed: at most "
-                f"{fmt(CREEP_STEP_PER_SPEED)} s^2/m x operation.speed = {fmt(speed)} m/s "
-                "(measured: 4e-5 s holds at 10 km/h within 0.14 % of the forces of a 1e-5 s run, not at 5 km/h)",
-            )
-        ]
-    return []
+    return _time_step_at_most(
+        dt,
+        CREEP_STEP_PER_SPEED * speed,
+        f"RK44's step under the creep damping G a b C22 / V grows with the speed: at most "
+        f"{fmt(CREEP_STEP_PER_SPEED)} s^2/m x operation.speed = {fmt(speed)} m/s "
+        "(measured: 4e-5 s holds at 10 km/h within 0.14 % of the forces of a 1e-5 s run, not at 5 km/h)",
+    )
 
 
 def _lowpass_below_nyquist(v):
@@ -501,23 +490,13 @@ def _contact_grid_resolves_patch(v):
 
 def _time_step_resolves_highest_mode(v):
     f_max = max(v("track.modal.cutoff_frequency"), v("track.modal.vertical_cutoff_frequency"))
-    limit = RK4_STABILITY / (2 * math.pi * f_max)
-    dt = v("numerics.time_step")
-    if dt > limit:
-        return [
-            _outside(
-                "numerics.time_step",
-                dt,
-                0.0,
-                limit,
-                True,
-                False,
-                f"2 sqrt(2) / (2 pi f_max): the explicit integrators' stability limit for the highest kept "
-                f"track mode, f_max = {fmt(f_max)} Hz (track.modal.cutoff_frequency, "
-                "track.modal.vertical_cutoff_frequency)",
-            )
-        ]
-    return []
+    return _time_step_at_most(
+        v("numerics.time_step"),
+        RK4_STABILITY / (2 * math.pi * f_max),
+        f"2 sqrt(2) / (2 pi f_max): the explicit integrators' stability limit for the highest kept "
+        f"track mode, f_max = {fmt(f_max)} Hz (track.modal.cutoff_frequency, "
+        "track.modal.vertical_cutoff_frequency)",
+    )
 
 
 #: the keys whose (validated) text the rules may read; every other key is a number
